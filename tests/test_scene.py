@@ -1,0 +1,54 @@
+"""The scene loader: validation names the file, the field and the fix."""
+
+import pytest
+
+from aerowarp.errors import InputError
+from aerowarp.scene import load_scene
+
+
+def write(tmp_path, text):
+    path = tmp_path / "scene.toml"
+    path.write_text(text)
+    return path
+
+
+def test_thesis_scene_loads_with_table6_values():
+    scene = load_scene("scenes/thesis_compression.toml")
+    s = scene.structure
+    assert s.particles == 2400
+    assert s.box_m == (1.0e-7, 1.0e-7, 2.0e-7)
+    assert s.radius_mean_m == pytest.approx(3.75e-9)
+    assert s.mobility_exponent == pytest.approx(-0.55)
+    assert s.step_length_m == pytest.approx(3.0e-9)
+
+
+@pytest.mark.parametrize("text, field", [
+    ("[structure]\nparticles = 10\ncolour = 'red'\n", "structure.colour"),
+    ("[structure]\nparticles = 'many'\n", "structure.particles"),
+    ("[structure]\nradius_mean_m = -1e-9\n", "structure.radius_mean_m"),
+    ("[structure]\nbox_m = [1e-7, 1e-7]\n", "structure.box_m"),
+    ("[structure]\nstop = 'never'\n", "structure.stop"),
+    ("[strcture]\nparticles = 10\n", "strcture"),
+])
+def test_bad_scene_names_file_and_field(tmp_path, text, field):
+    path = write(tmp_path, text)
+    with pytest.raises(InputError) as info:
+        load_scene(path)
+    assert info.value.field == field
+    assert str(path) in str(info.value)
+    assert "Fix:" in str(info.value)
+
+
+def test_overrides_are_validated_like_the_file(tmp_path):
+    path = write(tmp_path, "[structure]\nparticles = 10\n")
+    scene = load_scene(path, overrides={"structure.particles": 20, "structure.seed": 7})
+    assert scene.structure.particles == 20 and scene.structure.seed == 7
+    with pytest.raises(InputError) as info:
+        scene.with_overrides({"structure.particles": -3})
+    assert info.value.field == "structure.particles"
+
+
+def test_invalid_toml_is_an_input_error(tmp_path):
+    path = write(tmp_path, "[structure\nparticles = 10\n")
+    with pytest.raises(InputError):
+        load_scene(path)
