@@ -17,12 +17,17 @@ from typing import Any, Mapping
 
 from .config import from_table
 from .errors import InputError
+from .fit.params import SweepParams
 from .structure.params import DLCAParams
+from .dem.params import Material
+from .protocols.params import ProtocolParams
+from .effects.base import EffectsSection
 
 
 def section_types() -> dict[str, type]:
     """The scene's known sections and the dataclass each is read into."""
-    return {"structure": DLCAParams}
+    return {"structure": DLCAParams, "material": Material, "protocol": ProtocolParams, "sweep": SweepParams,
+            "effects": EffectsSection}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,7 +86,8 @@ def parse_scene(raw: Mapping[str, Any], source: str) -> Scene:
             table = raw.get(key, {})
             if not isinstance(table, Mapping):
                 raise InputError(source, key, "must be a table", f"write it as [{key}]")
-            sections[key] = from_table(cls, table, source, key)
+            parse = getattr(cls, "from_scene_table", None)  # a table of tables, e.g. [effects.*]
+            sections[key] = parse(table, source, key) if parse else from_table(cls, table, source, key)
     return Scene(source=source, name=name, raw=dict(raw), sections=sections)
 
 

@@ -1,14 +1,10 @@
-import os
-
 import pytest
-
-os.environ.setdefault("WARP_CACHE_PATH", os.path.join(os.path.expanduser("~"), ".cache", "warp"))
 
 
 @pytest.fixture(scope="session", autouse=True)
 def quiet_warp():
-    import warp as wp
+    """Initialise warp once, without its start-up banner."""
+    from aerowarp.warp_setup import wp
 
-    wp.config.quiet = True
     wp.init()
     yield

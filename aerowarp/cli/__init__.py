@@ -10,7 +10,17 @@ from ..errors import InputError
 
 # Each module defines register(subparsers) and sets ``func`` on its parser.
 COMMAND_MODULES = (
+    "render_cmd",
+    "view_cmd",
     "structure_cmd",
+    "run_cmd",
+    "lab_cmd",
+    "sweep_cmd",
+    "calibrate_cmd",
+    "compare_cmd",
+    "diagnose_cmd",
+    "add_effect_cmd",
+    "selftest_cmd",
 )
 
 

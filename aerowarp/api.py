@@ -1,0 +1,125 @@
+"""The public API: one function runs a whole virtual experiment from a scene."""
+
+from __future__ import annotations
+
+import time
+from typing import Sequence
+
+import numpy as np
+
+from .dem.model import Model
+from .dem.params import Material
+from .dem.solver import Solver
+from .dem.specimen import build_specimen
+from .dem.state import State
+from .effects.apply import apply_effects
+from .errors import InputError
+from .protocols.compression import StrainPath
+from .protocols.params import ProtocolParams
+from .protocols.run import RunOutput, run_protocol
+from .record.base import Recorder
+from .result import Result
+from .scene import Scene
+from .structure.structure import Structure
+
+ELASTIC_STRAIN = 0.04    # thesis §6.1: modulus from the initial linear part, < 4 % strain
+
+
+def scene_material(scene: Scene) -> Material:
+    """The scene's ``[material]`` section, or Table 7's defaults."""
+    return scene.get("material") or Material()
+
+
+def scene_protocol(scene: Scene) -> ProtocolParams:
+    """The scene's ``[protocol]`` section, or the defaults (compression to 77 %)."""
+    return scene.get("protocol") or ProtocolParams()
+
+
+def prepare(scene: Scene, structure: Structure, device: str | None = None, force_effects: bool = False):
+    """Specimen, model, state and solver for a scene and a structure (nothing run yet)."""
+    material, protocol = scene_material(scene), scene_protocol(scene)
+    material, structure = apply_effects(scene, material, protocol, structure)
+    specimen = build_specimen(structure, material, protocol.lateral, source=scene.source)
+    if specimen.bonds.size == 0 and material.bond_model != "none":
+        raise InputError(scene.source, "material.bond_distance_factor", "no pair of particles is close enough to bond",
+                         "check the structure's units (metres) or raise bond_distance_factor")
+    model = Model.build(specimen, material, device, force_effects=force_effects)
+    state = State.from_model(model)
+    return model, state, Solver(model, state)
+
+
+def make_protocol(params: ProtocolParams, model: Model) -> StrainPath:
+    """The platen driver for the ``[protocol]`` section."""
+    height = model.specimen.height_m
+    return StrainPath(params.strain_path, params.platen_speed(model.dt, height), params.ramp_steps(model.dt, height))
+
+
+def poisson_ratio(strain, lateral_strain, max_strain: float = ELASTIC_STRAIN) -> float:
+    """Poisson ratio [1] of the elastic part: least-squares slope of lateral expansion against axial
+    compression for strains up to ``max_strain`` on the first loading branch (NaN if undefined)."""
+    strain, lateral = np.asarray(strain, float), np.asarray(lateral_strain, float)
+    rising = np.maximum.accumulate(strain) == strain
+    keep = rising & (strain <= max_strain) & np.isfinite(lateral)
+    if keep.sum() < 3 or np.ptp(strain[keep]) == 0:
+        return float("nan")
+    return float(np.polyfit(strain[keep], lateral[keep], 1)[0])
+
+
+def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, setup_s: float) -> dict:
+    """The summary.json scalars (modulus, stresses, bonds, speed, conditions) and the scene table."""
+    from .lab.compression import initial_modulus, strength, stress_at
+
+    protocol = scene_protocol(scene)
+    curve = run.curve
+    strain, stress = curve["strain"], curve["stress_pa"]
+    peak, peak_strain = strength(strain, stress)
+    at40, at77 = stress_at(strain, stress, [0.40, 0.77])
+    spec = model.specimen
+    speed = protocol.platen_speed(model.dt, spec.height_m)
+    kinds = [e["kind"] for e in run.events]
+    return {
+        "modulus_pa": initial_modulus(strain, stress, max_strain=ELASTIC_STRAIN),
+        "stress_at_40_pa": float(at40), "stress_at_77_pa": float(at77),
+        "strength_pa": peak, "strength_strain": peak_strain,
+        "final_strain": float(strain[-1]), "final_stress_pa": float(stress[-1]),
+        "bonds_initial": int(len(spec.bonds)), "bonds_broken": int(kinds.count("bond_break")),
+        "bonds_broken_tension": sum(1 for e in run.events if e.get("mode") == "tension"),
+        "bonds_broken_shear": sum(1 for e in run.events if e.get("mode") == "shear"),
+        "detachments": int(kinds.count("detachment")),
+        "detached_particles": int(sum(e.get("size", 0) or 0 for e in run.events if e["kind"] == "detachment")),
+        "poisson_ratio": poisson_ratio(strain, curve["lateral_strain"]),
+        "particle_steps_per_s": spec.n * run.steps / run.seconds if run.seconds > 0 else float("nan"),
+        "steps": run.steps, "dt_s": model.dt, "critical_dt_s": model.critical_dt, "seconds": run.seconds,
+        "setup_seconds": setup_s, "neighbour_builds": run.neighbour_builds,
+        "n": spec.n, "seed": int(structure.metadata.get("seed", scene.structure.seed)),
+        "height_m": spec.height_m, "area_m2": spec.area_m2, "porosity": spec.porosity,
+        "pairs_dropped_at_sides": spec.dropped_pairs,
+        "main_component_particles": int(spec.main_component.sum()),
+        "platen_speed_m_s": speed, "loading_strain_rate_per_s": 2.0 * speed / spec.height_m,
+        "platen_step_m": speed * model.dt,
+        "strain_rate_per_s": protocol.strain_rate_per_s, "temperature_c": protocol.temperature_c,
+        "device": model.device, "scene": dict(scene.raw),
+    }
+
+
+def simulate(scene: Scene, structure: Structure | None = None, recorders: Sequence[Recorder] = (), progress: bool = False,
+             device: str | None = None) -> Result:
+    """Run the scene's experiment. Without ``structure`` one is generated from ``[structure]`` (DLCA).
+
+    Returns a :class:`~aerowarp.result.Result`: curve (strain [1], stress_pa [Pa], bonds, contacts,
+    kinetic energy [J], lateral strain [1], ...), bond-break and detachment events, and the summary."""
+    started = time.perf_counter()
+    if structure is None:
+        from .structure.dlca import generate_dlca
+
+        structure = generate_dlca(scene.structure, device)
+    model, state, solver = prepare(scene, structure, device)
+    protocol_params = scene_protocol(scene)
+    protocol = make_protocol(protocol_params, model)
+    setup = time.perf_counter() - started
+    run = run_protocol(solver, protocol, recorders, progress=progress, log_rows=protocol_params.log_rows,
+                       max_steps=protocol_params.max_steps, source=scene.source)
+    summary = summarize(scene, model, run, structure, setup)
+    for recorder in recorders:
+        recorder.finish(run.final_frame, summary)
+    return Result(curve=run.curve, events=run.events, summary=summary)

@@ -1,0 +1,42 @@
+"""``aerowarp add-effect``: fit an effect to the data, re-run, write the new scene, report the error before and after."""
+
+from __future__ import annotations
+
+import json
+
+from ..errors import InputError
+from .fit_common import add_common_arguments, executor_from_args, load_inputs
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "add-effect", help="fit an effect's strength to the data and write the scene with it",
+        description="Fit EFFECT's strength to DATASET (and re-tune --retune base parameters), re-run every test and "
+                    "print the error before and after per test and per regime. Writes the new scene to --out "
+                    "(and OUT.json with the fit). Then run 'aerowarp diagnose' on the new scene again.")
+    add_common_arguments(parser, "the new scene TOML file")
+    parser.add_argument("effect", help="effect name (see docs/effects.md or 'aerowarp diagnose')")
+    parser.add_argument("--retune", default="", metavar="PATH,PATH", help="base parameters to re-tune after the fit, e.g. material.kn_n_per_m")
+    parser.add_argument("--start", type=float, default=None, help="first guess of the strength (e.g. the diagnosis's expected strength)")
+    parser.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..fit.add_effect import add_effect, write_scene
+    from ..fit.compare import _json_default
+    from ..outputs import refuse_overwrite
+    if args.out.suffix != ".toml":
+        raise InputError(str(args.out), None, "the new scene must be a .toml file", "give --out NEW_SCENE.toml")
+    refuse_overwrite(args.out, args.overwrite, "new scene")
+    scene, targets = load_inputs(args)
+    retune = [p.strip() for p in args.retune.split(",") if p.strip()]
+    with executor_from_args(args) as executor:
+        outcome = add_effect(scene, args.effect, targets, executor, retune=retune, start=args.start)
+    header = (f"# Written by 'aerowarp add-effect {args.effect}' against {args.data}\n"
+              f"# {outcome.strength_parameter} = {outcome.strength:.6g}; error fell from {outcome.before.error():.4f} "
+              f"to {outcome.after.error():.4f}\n")
+    write_scene(args.out, outcome.scene, header, overwrite=args.overwrite)
+    args.out.with_suffix(".json").write_text(json.dumps(outcome.summary(), indent=2, default=_json_default) + "\n")
+    print(outcome.text())
+    print(f"wrote {args.out}")
+    return 0

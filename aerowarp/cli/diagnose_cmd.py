@@ -1,0 +1,38 @@
+"""``aerowarp diagnose``: where the model fails, and which candidate effect would fix it."""
+
+from __future__ import annotations
+
+import json
+
+from ..outputs import atomic_dir
+from .fit_common import add_common_arguments, executor_from_args, load_inputs
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "diagnose", help="name the missing physical effect, ranked by the error each candidate would remove",
+        description="Compare SCENE with DATASET, compute each candidate effect's signature on the model's own structure "
+                    "seed, project out what re-tuning the base parameters could absorb, and test the expected error "
+                    "drop against the measurement noise. Writes diagnosis.json and diagnosis.txt.")
+    add_common_arguments(parser, "output folder: diagnosis.json and diagnosis.txt")
+    parser.add_argument("--candidates", default=None, metavar="NAME,NAME", help="candidate effects (default: every registered effect)")
+    parser.add_argument("--base", default=None, metavar="PATH,PATH",
+                        help="base parameters a re-tuning may move (default: material.bond_stiffness_scale,"
+                             "material.bond_strength_scale,material.kn_n_per_m)")
+    parser.add_argument("--alpha", type=float, default=0.01, help="family-wise significance level [1] (default 0.01)")
+    parser.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..fit.compare import _json_default
+    from ..fit.diagnose import DEFAULT_BASE_PARAMETERS, diagnose, format_report
+    scene, targets = load_inputs(args)
+    candidates = [c.strip() for c in args.candidates.split(",")] if args.candidates else None
+    base = [b.strip() for b in args.base.split(",")] if args.base else DEFAULT_BASE_PARAMETERS
+    with atomic_dir(args.out, args.overwrite) as tmp, executor_from_args(args) as executor:
+        report = diagnose(scene, targets, candidates, base, executor, alpha=args.alpha)
+        text = format_report(report)
+        (tmp / "diagnosis.json").write_text(json.dumps(report, indent=2, default=_json_default) + "\n")
+        (tmp / "diagnosis.txt").write_text(text + "\n")
+    print(text)
+    return 0

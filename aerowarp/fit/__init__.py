@@ -1,0 +1,1 @@
+"""Fitting the model to data: the run executor and its cache, sweeps and calibration."""

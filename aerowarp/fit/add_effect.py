@@ -1,0 +1,162 @@
+"""Add an effect to a scene: fit its strength to the data (and re-tune base parameters where asked), re-run, report.
+
+The strength s is fitted by minimising the whitened misfit chi^2(s) (:mod:`aerowarp.fit.residuals`)
+over the effect's bounds: a coarse scan of multiples of the probe strength (0.25x .. 4x), then a
+parabolic refinement around the best point (each evaluation simulates every test, on the model's
+structure seed). With ``retune``, one Gauss-Newton step on the named base parameters follows (their
+sensitivities by finite differences), kept only if it lowers chi^2. The error before and after is
+reported per test and per regime, and the new scene is written as TOML.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import InputError
+from .compare import Comparison, compare
+from .diagnose import DEFAULT_BASE_STEP, _get_path, regime_errors
+from .residuals import Whitener
+
+SCAN_MULTIPLES = (0.25, 0.5, 1.0, 2.0, 4.0)
+
+
+@dataclasses.dataclass
+class AddEffectOutcome:
+    """The fitted effect, the comparisons before and after, and the new scene's overrides."""
+
+    effect: str
+    strength_parameter: str
+    strength: float
+    base_changes: dict
+    before: Comparison
+    after: Comparison
+    evaluations: list
+    scene: object
+
+    def summary(self) -> dict:
+        """JSON-ready errors before/after by test and regime."""
+        before, after = self.before.errors(), self.after.errors()
+        return {"effect": self.effect, "strength_parameter": self.strength_parameter, "strength": self.strength,
+                "base_changes": self.base_changes, "error_before": self.before.error(), "error_after": self.after.error(),
+                "by_test": {k: {"before": before["tests"][k]["relative_rms"], "after": after["tests"].get(k, {}).get("relative_rms")}
+                            for k in before["tests"]},
+                "by_regime": {k: {"before": before["regimes"][k]["relative_rms"], "after": after["regimes"].get(k, {}).get("relative_rms")}
+                              for k in before["regimes"]},
+                "evaluations": self.evaluations}
+
+    def text(self) -> str:
+        """The lines printed by ``aerowarp add-effect``."""
+        s = self.summary()
+        lines = [f"{self.effect}: {self.strength_parameter} = {self.strength:.4g}"
+                 + (f"; re-tuned {', '.join(f'{k} = {v:.4g}' for k, v in self.base_changes.items())}" if self.base_changes else "")]
+        for key, title in (("by_test", "test"), ("by_regime", "regime")):
+            for name, e in s[key].items():
+                after = e["after"]
+                lines.append(f"  {title} {name}: error fell from {e['before']:.3f} to {after:.3f}" if after is not None and after <= e["before"]
+                             else f"  {title} {name}: error rose from {e['before']:.3f} to {after if after is not None else float('nan'):.3f}")
+        verb = "fell" if s["error_after"] <= s["error_before"] else "rose"
+        lines.append(f"error {verb} from {s['error_before']:.3f} to {s['error_after']:.3f} (mean relative RMS over tests)")
+        return "\n".join(lines)
+
+
+def chi2(comparison: Comparison) -> float:
+    """Whitened misfit |L^-1 (measured - simulated)|^2 of a comparison."""
+    return float(np.sum(Whitener(comparison.blocks)(comparison.residuals) ** 2))
+
+
+def _parabola_vertex(xs, ys) -> float | None:
+    (x0, x1, x2), (y0, y1, y2) = xs, ys
+    denom = (x0 - x1) * (x0 - x2) * (x1 - x2)
+    if denom == 0:
+        return None
+    a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / denom
+    b = (x2 ** 2 * (y0 - y1) + x1 ** 2 * (y2 - y0) + x0 ** 2 * (y1 - y2)) / denom
+    return None if a <= 0 else -b / (2 * a)
+
+
+def add_effect(scene, effect_name: str, targets, executor=None, retune: Sequence[str] = (), start: float | None = None) -> AddEffectOutcome:
+    """Fit ``effect_name``'s strength (and re-tune ``retune`` base parameters) to ``targets``; see the module docstring.
+
+    ``start``: a first guess of the strength (e.g. the diagnosis's expected strength), scanned first.
+    """
+    from ..effects.base import get_effect
+    effect = get_effect(effect_name, "add-effect")
+    lo, hi = effect.strength_bounds
+    key = f"effects.{effect.name}.{effect.strength}"
+    before = compare(scene, targets, executor)
+    evaluations = []
+    cache: dict[float, tuple[float, Comparison]] = {}
+
+    def evaluate(strength: float, extra: dict | None = None) -> tuple[float, Comparison]:
+        strength = float(np.clip(strength, lo, hi))
+        if extra is None and strength in cache:
+            return cache[strength]
+        changes = {key: strength} | dict(extra or {})
+        result = compare(scene, targets, executor, overrides=changes)
+        value = chi2(result)
+        evaluations.append({"strength": strength, **{k: float(v) for k, v in (extra or {}).items()}, "chi2": value,
+                            "error": result.error()})
+        if extra is None:
+            cache[strength] = (value, result)
+        return value, result
+
+    span = effect.probe - effect.null
+    trial = [effect.null + m * span for m in SCAN_MULTIPLES]
+    if start is not None and start != effect.null:
+        trial = sorted(set(trial + [float(start)]), key=lambda s: abs(s - effect.null))
+    trial = sorted({float(np.clip(s, lo, hi)) for s in trial if np.clip(s, lo, hi) != effect.null}, key=lambda s: abs(s - effect.null))
+    points = [(effect.null, chi2(before))] + [(s, evaluate(s)[0]) for s in trial]
+    points.sort(key=lambda p: abs(p[0] - effect.null))
+    best = min(range(len(points)), key=lambda i: points[i][1])
+    if 0 < best < len(points) - 1:
+        xs = [points[best - 1][0], points[best][0], points[best + 1][0]]
+        vertex = _parabola_vertex(xs, [points[best - 1][1], points[best][1], points[best + 1][1]])
+        if vertex is not None and min(xs) < vertex < max(xs):
+            points.append((float(vertex), evaluate(vertex)[0]))
+    strength, value = min(points, key=lambda p: p[1])
+    if strength == effect.null:
+        after_chi2, after = value, before
+    else:
+        after_chi2, after = evaluate(strength)
+    base_changes = {}
+    if retune:
+        base_changes, after, after_chi2 = _retune(scene, targets, executor, {key: strength}, after, after_chi2, retune, evaluations)
+    new_scene = scene.with_overrides({key: strength} | base_changes) if strength != effect.null else scene.with_overrides(base_changes)
+    return AddEffectOutcome(effect.name, effect.strength, strength, base_changes, before, after, evaluations, new_scene)
+
+
+def _retune(scene, targets, executor, fixed: dict, current: Comparison, current_chi2: float, names: Sequence[str], evaluations):
+    """One Gauss-Newton step on the base parameters ``names`` at the fitted effect; kept if chi^2 falls."""
+    whiten = Whitener(current.blocks)
+    z = whiten(current.residuals)
+    values = {p: _get_path(scene, p) for p in names}
+    columns = []
+    for p in names:
+        step = values[p] * DEFAULT_BASE_STEP
+        moved = compare(scene, targets, executor, overrides=fixed | {p: values[p] + step})
+        if len(moved.blocks) != len(current.blocks):
+            raise InputError("add-effect", p, "changes which observables the simulation produces", "re-tune other parameters")
+        columns.append([(q - c) / step for q, c in zip(moved.predicted, current.predicted)])
+    jacobian = whiten.matrix(columns)
+    delta = np.linalg.lstsq(jacobian, z, rcond=None)[0]
+    proposal = {p: float(max(values[p] + d, 0.2 * values[p])) for p, d in zip(names, delta)}
+    trial = compare(scene, targets, executor, overrides=fixed | proposal)
+    trial_chi2 = chi2(trial)
+    evaluations.append({"retune": proposal, "chi2": trial_chi2, "error": trial.error()})
+    if trial_chi2 < current_chi2:
+        return proposal, trial, trial_chi2
+    return {}, current, current_chi2
+
+
+def write_scene(path, scene, header: str = "", overwrite: bool = False) -> None:
+    """Write a scene's raw table as TOML, atomically (refuses to overwrite unless asked)."""
+    import tomli_w
+    from ..outputs import atomic_file
+    with atomic_file(path, overwrite=overwrite, suffix=".toml") as tmp:
+        tmp.write_text(header + tomli_w.dumps(dict(scene.raw)))
+
+
+__all__ = ["AddEffectOutcome", "add_effect", "chi2", "regime_errors", "write_scene"]

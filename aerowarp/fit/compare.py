@@ -1,0 +1,341 @@
+"""Compare a scene with measurements: simulate every measured test at its own conditions, align, report.
+
+``compare(scene, dataset)`` simulates each target of the dataset (:mod:`aerowarp.fit.targets`) at its
+strain rate, temperature and protocol (monotonic or cyclic, to its largest strain), aligns the
+simulated curve to the measured points (by strain on a monotonic curve, branch by branch between the
+strain reversals on a cyclic one), computes the features where the dataset gives features (modulus,
+strength, failure strain via :mod:`aerowarp.lab.compression`) and the observables beyond stress where
+both sides have them, and reports the error per test, per regime (detected from the data) and per
+feature. ``write_comparison`` writes ``compare.json`` and one figure per test (overlay and residual,
+regimes shaded).
+
+All simulations of a batch go through :func:`run_scenes` (the sweep :class:`~aerowarp.fit.executor.Executor`:
+in-process or Dask, with the content-hash run cache).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..errors import InputError
+from ..lab import compression
+from ..scene import Scene, parse_scene, section_types
+from .cache import run_key
+from .diagnose import overall_error, regime_errors
+from .executor import Executor, Job
+from .residuals import Block
+from .targets import NoiseModel, Target, build_targets, simulated_targets, skipped_tests
+
+TASK_NAME = "compare-simulate"
+
+
+# --- running simulations --------------------------------------------------------------------------
+
+def condition_overrides(scene: Scene, target: Target, margin: float = 0.01) -> dict[str, Any]:
+    """Dotted overrides that put ``scene``'s ``[protocol]`` at the target's conditions and loading.
+
+    ``protocol.strain_rate_per_s`` [1/s] and ``protocol.temperature_c`` [°C] from the test; a monotonic
+    test runs to its largest strain plus ``margin`` [1], rounded up to 0.01 (``target_strain``), a cyclic
+    one through the measured strain reversals rounded to 0.001 (``kind = "cyclic"``, ``cyclic_strains``):
+    datasets of the same design then share cached model runs.
+    """
+    out: dict[str, Any] = {}
+    for name in ("strain_rate_per_s", "temperature_c"):
+        if target.conditions.get(name) is not None:
+            out[f"protocol.{name}"] = float(target.conditions[name])
+    if target.kind == "cyclic_compression":
+        out["protocol.kind"] = "cyclic"
+        out["protocol.cyclic_strains"] = [round(float(e), 3) for e in target.turning_strains]
+    else:
+        out["protocol.kind"] = "compression"
+        out["protocol.target_strain"] = float(min(math.ceil(100 * (target.max_strain + margin)) / 100, 0.95))
+    return out
+
+
+def simulate_record(payload: Mapping[str, Any]) -> dict[str, Any]:
+    """One simulation as a JSON-ready record: every curve column, the summary and the event counts.
+
+    Top-level and picklable: it runs in this process or on a Dask worker.
+    """
+    from ..api import simulate
+    from .tasks import _jsonable
+    scene = parse_scene(payload["scene"], payload["source"])
+    result = simulate(scene, progress=False)
+    curve = {name: np.asarray(values, dtype=float).tolist() for name, values in result.curve.items()}
+    counts: dict[str, int] = {}
+    for event in result.events:
+        counts[str(event.get("kind"))] = counts.get(str(event.get("kind")), 0) + 1
+    return {"curve": curve, "summary": _jsonable(result.summary), "event_counts": counts}
+
+
+def scene_job(scene: Scene, label: str = "") -> Job:
+    """The job simulating ``scene``, keyed by its fully resolved table and structure seed."""
+    from .tasks import resolved_table
+    key = run_key(TASK_NAME, resolved_table(scene), scene.structure.seed)
+    return Job(key=key, payload={"scene": dict(scene.raw), "source": scene.source}, label=label)
+
+
+def run_scenes(scenes: Sequence[Scene], executor: Executor | None = None, desc: str = "simulations",
+               labels: Sequence[str] | None = None) -> list[dict]:
+    """Simulate every scene (the one batch function of compare/diagnose/add-effect): records in order."""
+    jobs = [scene_job(s, (labels[i] if labels else s.name)) for i, s in enumerate(scenes)]
+    if executor is None:
+        with Executor(backend="serial", progress=False) as local:
+            return local.run(simulate_record, jobs, desc=desc)
+    return executor.run(simulate_record, jobs, desc=desc)
+
+
+def scenes_for_targets(scene: Scene, targets: Sequence[Target], overrides: Mapping[str, Any] | None = None) -> list[Scene]:
+    """One scene per target: ``scene`` with ``overrides`` and the target's conditions."""
+    out = []
+    for target in targets:
+        changes = dict(overrides or {})
+        changes.update(condition_overrides(scene, target))
+        out.append(scene.with_overrides(changes))
+    return out
+
+
+# --- alignment ------------------------------------------------------------------------------------
+
+def _segments(strain: np.ndarray) -> np.ndarray:
+    """Branch index of every point: it changes at each strain reversal (aerowarp.lab.cyclic.turning_points)."""
+    from ..lab.cyclic import turning_points
+    idx = turning_points(strain)
+    seg = np.zeros(strain.size, int)
+    for k, start in enumerate(idx[1:-1], start=1):
+        seg[start + 1:] = k
+    return seg
+
+
+def _interp_branch(strain: np.ndarray, values: np.ndarray, at: np.ndarray) -> np.ndarray:
+    order = np.argsort(strain, kind="stable")
+    return np.interp(at, strain[order], values[order])
+
+
+def align_curve(sim_strain, sim_values, strain_at, cyclic: bool) -> np.ndarray:
+    """Simulated values at the measured strains: by strain on the loading branch (monotonic), or branch by
+    branch between strain reversals (cyclic). Beyond the simulated range the last value is held."""
+    e, v, at = np.asarray(sim_strain, float), np.asarray(sim_values, float), np.asarray(strain_at, float)
+    if not cyclic:
+        keep = np.concatenate([[True], e[1:] > np.maximum.accumulate(e)[:-1]])
+        return np.interp(at, e[keep], v[keep])
+    sim_seg, meas_seg = _segments(e), _segments(at)
+    out = np.empty(at.size)
+    for k in np.unique(meas_seg):
+        mask = meas_seg == k
+        sim_mask = sim_seg == min(k, sim_seg.max())
+        out[mask] = _interp_branch(e[sim_mask], v[sim_mask], at[mask])
+    return out
+
+
+def predict_block(block: Block, target: Target, record: Mapping[str, Any]) -> np.ndarray:
+    """The simulated counterpart of one block, or NaNs where the simulation does not record it."""
+    curve = {k: np.asarray(v, float) for k, v in record["curve"].items()}
+    strain, stress = curve["strain"], curve["stress_pa"]
+    cyclic = target.kind == "cyclic_compression"
+    if block.kind == "curve":
+        if block.quantity not in curve:
+            return np.full(block.n, np.nan)
+        return align_curve(strain, curve[block.quantity], block.strain, cyclic)
+    name = block.quantity
+    loading = np.concatenate([[True], strain[1:] > np.maximum.accumulate(strain)[:-1]])
+    e_load, s_load = strain[loading], stress[loading]
+    if name == "modulus_pa":
+        return np.array([compression.initial_modulus(e_load, s_load, target.modulus_max_strain)])
+    if name == "strength_pa":
+        return np.array([compression.strength(e_load, s_load)[0]])
+    if name == "failure_strain":
+        return np.array([compression.failure_strain(e_load, s_load)])
+    from .targets import OBSERVABLE_FEATURES
+    column = OBSERVABLE_FEATURES.get(name)
+    if column in curve:
+        return np.array([np.interp(block.strain[0], e_load, curve[column][loading])])
+    if column in record.get("summary", {}):
+        return np.array([float(record["summary"][column])])
+    return np.full(block.n, np.nan)
+
+
+def predictions(targets: Sequence[Target], records: Sequence[Mapping]) -> list[np.ndarray]:
+    """Per block (targets in order, their blocks in order) the simulated values."""
+    out = []
+    for target, record in zip(targets, records):
+        out.extend(predict_block(block, target, record) for block in target.blocks)
+    return out
+
+
+# --- the comparison -------------------------------------------------------------------------------
+
+@dataclasses.dataclass
+class Comparison:
+    """A scene against a dataset. ``blocks`` and ``predicted`` line up; ``missing``: blocks the simulation
+    cannot produce (dropped from the errors)."""
+
+    scene: Scene
+    targets: list[Target]
+    blocks: list[Block]
+    predicted: list[np.ndarray]
+    records: list[dict]
+    missing: list[str]
+    skipped: dict
+
+    @property
+    def residuals(self) -> list[np.ndarray]:
+        return [b.measured - p for b, p in zip(self.blocks, self.predicted)]
+
+    def errors(self) -> dict:
+        return regime_errors(self.blocks, self.residuals)
+
+    def error(self) -> float:
+        """Headline error [1]: mean over tests of the relative RMS error."""
+        return overall_error(self.blocks, self.residuals)
+
+    def features(self) -> list[dict]:
+        rows = []
+        for block, p in zip(self.blocks, self.predicted):
+            if block.kind == "feature":
+                rows.append({"test": block.test_id, "feature": block.quantity, "measured": float(block.measured[0]),
+                             "simulated": float(p[0]), "sigma": float(block.sigma[0]),
+                             "relative_error": float((p[0] - block.measured[0]) / block.scale), "noise": block.noise_source})
+        return rows
+
+    def report(self) -> dict:
+        """JSON-ready ``compare.json`` content."""
+        errors = self.errors()
+        tests = []
+        for target in simulated_targets(self.targets):
+            tests.append({"id": target.test_id, "replicates": target.replicate_ids, "kind": target.kind,
+                          "conditions": target.conditions, "max_strain": target.max_strain,
+                          "regimes": target.regimes.summary() if target.regimes else {},
+                          "error": errors["tests"].get(target.test_id)})
+        return {"scene": self.scene.source, "error": self.error(), "tests": tests,
+                "by_regime": errors["regimes"], "by_test": errors["tests"], "features": self.features(),
+                "not_compared": {"missing_in_simulation": self.missing, "skipped": self.skipped},
+                "definition": "relative_rms: RMS(measured - simulated) / max|measured| per test or regime; "
+                              "chi2_per_point: mean ((measured - simulated)/sigma)^2; error: mean over tests of relative_rms"}
+
+
+def comparable(blocks: Sequence[Block], predicted: Sequence[np.ndarray]) -> tuple[list[Block], list[np.ndarray], list[str]]:
+    """Drop the blocks the simulation could not produce (NaN); return their names as well."""
+    keep_b, keep_p, missing = [], [], []
+    for block, p in zip(blocks, predicted):
+        if np.all(np.isfinite(p)):
+            keep_b.append(block)
+            keep_p.append(p)
+        else:
+            missing.append(f"{block.test_id}.{block.quantity}")
+    return keep_b, keep_p, missing
+
+
+def load_targets(dataset_path, noise: NoiseModel = NoiseModel(), tests: list[str] | None = None) -> list[Target]:
+    from ..lab.dataset import load_dataset
+    targets = build_targets(load_dataset(dataset_path), noise, tests)
+    if not simulated_targets(targets):
+        raise InputError(str(dataset_path), "test", "no test can be compared with a simulation",
+                         "give compression or cyclic_compression tests with a curve or modulus/strength/failure-strain features")
+    return targets
+
+
+def compare(scene: Scene, targets: Sequence[Target], executor: Executor | None = None,
+            overrides: Mapping[str, Any] | None = None) -> Comparison:
+    """Simulate every target at its conditions and line the predictions up with the measured blocks."""
+    sims = simulated_targets(list(targets))
+    records = run_scenes(scenes_for_targets(scene, sims, overrides), executor, desc="compare",
+                         labels=[t.test_id for t in sims])
+    blocks = [b for t in sims for b in t.blocks]
+    blocks, predicted, missing = comparable(blocks, predictions(sims, records))
+    return Comparison(scene, list(targets), blocks, predicted, records, missing, skipped_tests(list(targets)))
+
+
+# --- output ---------------------------------------------------------------------------------------
+
+REGIME_COLOURS = {"elastic": "#cfe8ff", "yield": "#ffe3b3", "plateau": "#e6f5d0", "densification": "#f6d0e6",
+                  "softening": "#eeeeee", "unloading": "#fff7bc"}
+
+
+def plot_target(path: Path, target: Target, blocks: Sequence[Block], predicted: Sequence[np.ndarray], record: Mapping) -> None:
+    """Overlay (measured, replicates, simulated) and residual, with the detected regimes shaded."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, gridspec_kw={"height_ratios": [3, 1.3]})
+    stress = next(((b, p) for b, p in zip(blocks, predicted) if b.quantity == "stress_pa" and b.kind == "curve"), None)
+    if stress is not None and target.regimes is not None:
+        block, p = stress
+        for name, (lo, hi) in target.regimes.bounds.items():
+            for ax in (top, bottom):
+                ax.axvspan(lo, hi, color=REGIME_COLOURS.get(name, "#dddddd"), alpha=0.6, lw=0)
+            top.text(0.5 * (lo + hi), 0.98, name, transform=top.get_xaxis_transform(), ha="center", va="top", fontsize=7)
+        for e, s in target.replicate_curves:
+            top.plot(e, np.asarray(s) / 1e6, color="0.6", lw=0.6)
+        top.plot(block.strain, block.measured / 1e6, "k.", ms=3, label="measured (mean)")
+        sim = record["curve"]
+        top.plot(sim["strain"], np.asarray(sim["stress_pa"]) / 1e6, "C3-", lw=1.2, label="simulated")
+        unloading = block.labels == "unloading"
+        bottom.plot(block.strain, (block.measured - p) / 1e6, "k.", ms=3)
+        if unloading.any():
+            bottom.plot(block.strain[unloading], (block.measured - p)[unloading] / 1e6, "o", mfc="none", mec="C1", ms=4, label="unloading")
+        bottom.fill_between(block.strain, -block.sigma / 1e6, block.sigma / 1e6, color="C0", alpha=0.2, label="noise (1 sigma)")
+        bottom.axhline(0, color="k", lw=0.5)
+    features = [(b, p) for b, p in zip(blocks, predicted) if b.kind == "feature"]
+    if features:
+        lines = [f"{b.quantity}: measured {b.measured[0]:.4g} ± {b.sigma[0]:.2g}, simulated {p[0]:.4g}" for b, p in features]
+        top.text(0.02, 0.85, "\n".join(lines), transform=top.transAxes, fontsize=7, va="top",
+                 bbox=dict(facecolor="white", alpha=0.8, lw=0))
+    conditions = ", ".join(f"{k}={v:g}" for k, v in target.conditions.items() if isinstance(v, (int, float)))
+    top.set_title(f"{target.test_id} ({target.kind}; {conditions})", fontsize=9)
+    top.set_ylabel("stress [MPa]")
+    bottom.set_ylabel("measured - sim [MPa]")
+    bottom.set_xlabel("strain [1]")
+    top.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_comparison(comparison: Comparison, folder: Path) -> list[Path]:
+    """``compare.json`` and ``<test>.png`` for each simulated target, into an existing folder."""
+    folder = Path(folder)
+    written = []
+    report = comparison.report()
+    (folder / "compare.json").write_text(json.dumps(report, indent=2, default=_json_default) + "\n")
+    written.append(folder / "compare.json")
+    sims = simulated_targets(comparison.targets)
+    for target, record in zip(sims, comparison.records):
+        pairs = [(b, p) for b, p in zip(comparison.blocks, comparison.predicted) if b.test_id == target.test_id]
+        path = folder / f"{_safe(target.test_id)}.png"
+        plot_target(path, target, [b for b, _ in pairs], [p for _, p in pairs], record)
+        written.append(path)
+    return written
+
+
+def _safe(text: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in text)
+
+
+def _json_default(value):
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, set):
+        return sorted(value)
+    return str(value)
+
+
+def error_table(errors: Mapping[str, Any]) -> str:
+    """A readable table of relative RMS errors by test and by regime."""
+    lines = [f"{'where':<34}{'rel. RMS':>10}{'chi2/pt':>10}{'points':>8}"]
+    for title, key in (("test", "tests"), ("regime", "regimes")):
+        for name, e in sorted(errors[key].items()):
+            lines.append(f"{title + ' ' + name:<34}{e['relative_rms']:>10.3f}{e['chi2_per_point']:>10.2f}{e['points']:>8d}")
+    return "\n".join(lines)
+
+
+__all__ = ["Comparison", "compare", "load_targets", "run_scenes", "scenes_for_targets", "write_comparison",
+           "align_curve", "predict_block", "predictions", "condition_overrides", "error_table", "section_types"]

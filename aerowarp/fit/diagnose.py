@@ -1,0 +1,423 @@
+"""Diagnosis: where the model fails and which candidate effect would fix it, ranked by the error it removes.
+
+Method (linear, with common random numbers):
+
+1. residual r = measured - model for every compared block (curves and features), whitened with the
+   noise covariance (replicate spread, or a stated noise level, and an exponential correlation along
+   the curve): z = L^-1 r, so that pure noise is N(0, I);
+2. base-parameter sensitivities J_b (finite differences of the model in each base parameter, on the
+   same structure seed) and each candidate's signature s_k (the change of the model when the effect
+   moves from null to its probe strength, same seed), all whitened;
+3. what re-tuning the base parameters could absorb is projected out: P = I - Q Q^T with Q an
+   orthonormal basis of span(J_b);
+4. each candidate's best coefficient a_k = (P s_k . P z)/|P s_k|^2, constrained to the effect's physical
+   bounds (the null sits at a bound for every built-in effect, so the test is one-sided), and its
+   expected chi^2 drop D_k = 2 a_k (P s_k . P z) - a_k^2 |P s_k|^2; under "no missing effect" D_k follows
+   a (half-)chi^2 law with one degree of freedom, whence its p-value (Bonferroni over the candidates);
+5. candidates whose drops differ by less than ``ambiguity_chi2`` form an ambiguity group; the extra
+   test that separates two of them is a test design in which one shows and the other does not;
+6. verdict: the best significant candidate when it explains at least half of the excess misfit, else
+   "unexplained residual in regime X" (X: the regime with the largest excess chi^2 after re-tuning), else
+   "no significant missing effect" when the misfit after re-tuning is consistent with the noise.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Sequence
+
+import numpy as np
+from scipy import stats
+
+from .residuals import Block, Whitener
+
+DEFAULT_ALPHA = 0.01
+DEFAULT_AMBIGUITY_CHI2 = 4.0
+DEFAULT_EXPLAINED_FRACTION = 0.5
+
+
+@dataclasses.dataclass(frozen=True)
+class Candidate:
+    """A candidate effect for the linear diagnosis: its signature (per-block raw change at unit coefficient)
+    and the coefficient bounds (coefficient 1 = the probe strength, 0 = null)."""
+
+    name: str
+    signature: list[np.ndarray]
+    bounds: tuple[float, float] = (0.0, math.inf)
+    shows_in: tuple[str, ...] = ()
+    meaning: str = ""
+
+
+def orthonormal_basis(matrix: np.ndarray, rtol: float = 1e-8) -> np.ndarray:
+    """Orthonormal basis (N, rank) of the column span of ``matrix`` (SVD, dropping singular values < rtol*max)."""
+    if matrix.size == 0 or matrix.shape[1] == 0:
+        return np.zeros((matrix.shape[0], 0))
+    u, s, _ = np.linalg.svd(matrix, full_matrices=False)
+    keep = s > rtol * (s.max() if s.size else 0.0)
+    return u[:, keep]
+
+
+def project_out(basis: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """(I - Q Q^T) v for a vector or the columns of a matrix."""
+    if basis.shape[1] == 0:
+        return vectors
+    return vectors - basis @ (basis.T @ vectors)
+
+
+def bounded_coefficient(projected_signature: np.ndarray, projected_residual: np.ndarray,
+                        bounds: tuple[float, float]) -> tuple[float, float]:
+    """(a, chi^2 drop) of the least-squares coefficient of one signature, clipped to ``bounds``."""
+    norm2 = float(projected_signature @ projected_signature)
+    if norm2 <= 1e-300:
+        return 0.0, 0.0
+    dot = float(projected_signature @ projected_residual)
+    a = float(np.clip(dot / norm2, bounds[0], bounds[1]))
+    return a, max(0.0, 2.0 * a * dot - a * a * norm2)
+
+
+def drop_p_value(drop: float, bounds: tuple[float, float]) -> float:
+    """P(chi^2 drop >= ``drop`` | no missing effect): one-sided (half chi^2_1) when the null is a bound."""
+    one_sided = bounds[0] == 0.0 or bounds[1] == 0.0
+    if drop <= 0.0:
+        return 1.0
+    p = float(stats.chi2.sf(drop, 1))
+    return 0.5 * p if one_sided else p
+
+
+def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> dict:
+    """Per test and per regime: relative RMS error [1] (RMS residual / block scale), chi^2 per point and
+    excess chi^2 (sum of (r/sigma)^2 - 1), from the unwhitened residuals."""
+    by_test: dict = {}
+    by_regime: dict = {}
+    for block, r in zip(blocks, residuals):
+        r = np.asarray(r, float)
+        normalized = r / block.sigma
+        test = by_test.setdefault(block.test_id, {"sum_rel2": 0.0, "n": 0, "chi2": 0.0})
+        rel = r / block.scale if block.scale > 0 else r
+        test["sum_rel2"] += float(np.sum(rel ** 2))
+        test["n"] += block.n
+        test["chi2"] += float(np.sum(normalized ** 2))
+        for label in np.unique(block.labels):
+            mask = block.labels == label
+            regime = by_regime.setdefault(str(label), {"sum_rel2": 0.0, "n": 0, "chi2": 0.0, "tests": set()})
+            regime["sum_rel2"] += float(np.sum(rel[mask] ** 2))
+            regime["n"] += int(mask.sum())
+            regime["chi2"] += float(np.sum(normalized[mask] ** 2))
+            regime["tests"].add(block.test_id)
+
+    def finish(entry):
+        n = max(entry["n"], 1)
+        out = {"relative_rms": math.sqrt(entry["sum_rel2"] / n), "chi2_per_point": entry["chi2"] / n,
+               "excess_chi2": entry["chi2"] - entry["n"], "points": entry["n"]}
+        if "tests" in entry:
+            out["tests"] = sorted(entry["tests"])
+        return out
+
+    return {"tests": {k: finish(v) for k, v in by_test.items()}, "regimes": {k: finish(v) for k, v in by_regime.items()}}
+
+
+def overall_error(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> float:
+    """The headline error [1]: the mean over tests of each test's relative RMS error."""
+    tests = regime_errors(blocks, residuals)["tests"]
+    return float(np.mean([t["relative_rms"] for t in tests.values()])) if tests else 0.0
+
+
+def _split(vector: np.ndarray, blocks: Sequence[Block]) -> list[np.ndarray]:
+    out, start = [], 0
+    for block in blocks:
+        out.append(vector[start:start + block.n])
+        start += block.n
+    return out
+
+
+def _stack(per_block: Sequence[np.ndarray]) -> np.ndarray:
+    return np.concatenate([np.asarray(v, float) for v in per_block]) if per_block else np.zeros(0)
+
+
+def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], base_columns: dict[str, list[np.ndarray]],
+                     candidates: Sequence[Candidate], alpha: float = DEFAULT_ALPHA,
+                     ambiguity_chi2: float = DEFAULT_AMBIGUITY_CHI2, explained_fraction: float = DEFAULT_EXPLAINED_FRACTION,
+                     designs_present: Sequence[str] = ()) -> dict:
+    """The diagnosis report (JSON-ready) from residuals, base sensitivities and candidate signatures.
+
+    ``residual``: measured - model per block (raw units); ``base_columns``: {base parameter: per-block
+    change of the model per unit step}; ``candidates``: signatures. See the module docstring.
+    """
+    whiten = Whitener(list(blocks))
+    z = whiten(residual)
+    n_points = z.size
+    base_names = list(base_columns)
+    jb = whiten.matrix([base_columns[name] for name in base_names])
+    basis = orthonormal_basis(jb)
+    rank = basis.shape[1]
+    pz = project_out(basis, z)
+    total_chi2 = float(z @ z)
+    after_base = float(pz @ pz)
+    dof = max(n_points - rank, 1)
+    p_misfit = float(stats.chi2.sf(after_base, dof))
+
+    # The residual after re-tuning the base parameters alone, back in raw units, for "where it fails".
+    raw_r = _stack(residual)
+    jb_raw = np.column_stack([_stack(base_columns[name]) for name in base_names]) if base_names else np.zeros((n_points, 0))
+    delta_base = np.linalg.lstsq(jb, z, rcond=None)[0] if base_names else np.zeros(0)
+    retuned_raw = raw_r - (jb_raw @ delta_base if base_names else 0.0)
+    errors_now = regime_errors(blocks, residual)
+    errors_retuned = regime_errors(blocks, _split(retuned_raw, blocks))
+
+    k = max(len(candidates), 1)
+    rows = []
+    for cand in candidates:
+        s = whiten(cand.signature)
+        ps = project_out(basis, s)
+        a, drop = bounded_coefficient(ps, pz, cand.bounds)
+        p = drop_p_value(drop, cand.bounds)
+        # joint least squares of base parameters and the candidate, at the bounded coefficient
+        s_raw = _stack(cand.signature)
+        delta = np.linalg.lstsq(jb, z - a * s, rcond=None)[0] if base_names else np.zeros(0)
+        fitted_raw = raw_r - a * s_raw - (jb_raw @ delta if base_names else 0.0)
+        errors_after = regime_errors(blocks, _split(fitted_raw, blocks))
+        absorbed = 1.0 - float(ps @ ps) / float(s @ s) if float(s @ s) > 0 else 1.0
+        fixes_regimes = sorted(name for name, e in errors_after["regimes"].items()
+                               if e["relative_rms"] < 0.8 * errors_retuned["regimes"][name]["relative_rms"])
+        fixes_tests = sorted(name for name, e in errors_after["tests"].items()
+                             if e["relative_rms"] < 0.8 * errors_retuned["tests"][name]["relative_rms"])
+        rows.append({
+            "effect": cand.name, "meaning": cand.meaning,
+            "chi2_drop": drop, "p_value": p, "p_value_corrected": min(1.0, p * k),
+            "significant": bool(p * k < alpha and drop > 0),
+            "coefficient": a, "signature_norm": float(math.sqrt(s @ s)),
+            "absorbed_by_base_fraction": float(absorbed),
+            "expected_error_before": overall_error(blocks, residual),
+            "expected_error_after": overall_error(blocks, _split(fitted_raw, blocks)),
+            "fixes_regimes": fixes_regimes, "fixes_tests": fixes_tests,
+            "error_after_by_regime": {name: e["relative_rms"] for name, e in errors_after["regimes"].items()},
+            "error_after_by_test": {name: e["relative_rms"] for name, e in errors_after["tests"].items()},
+            "shows_in": list(cand.shows_in), "_ps": ps,
+        })
+    rows.sort(key=lambda row: -row["chi2_drop"])
+    groups = ambiguity_groups(rows, ambiguity_chi2, designs_present)
+    for row in rows:
+        row.pop("_ps")
+    verdict = decide(rows, groups, after_base, dof, p_misfit, errors_retuned, alpha, explained_fraction)
+    return {
+        "points": n_points, "base_parameters": base_names, "base_rank": rank,
+        "chi2": total_chi2, "chi2_after_base_retune": after_base, "dof_after_base_retune": dof,
+        "p_misfit_after_base_retune": p_misfit,
+        "base_retune_step": dict(zip(base_names, map(float, delta_base))),
+        "errors": errors_now, "errors_after_base_retune": errors_retuned,
+        "candidates": rows, "ambiguity_groups": groups, "verdict": verdict,
+        "settings": {"alpha": alpha, "ambiguity_chi2": ambiguity_chi2, "explained_fraction": explained_fraction},
+    }
+
+
+def ambiguity_groups(rows: list[dict], ambiguity_chi2: float, designs_present: Sequence[str] = ()) -> list[dict]:
+    """Groups of significant candidates whose chi^2 drops lie within ``ambiguity_chi2`` of the group's best
+    and whose projected signatures point the same way (|cos| > 0.5), with the extra test separating each pair."""
+    groups, used = [], set()
+    significant = [row for row in rows if row["significant"]]
+    for lead in significant:
+        if lead["effect"] in used:
+            continue
+        members = [lead]
+        for other in significant:
+            if other is lead or other["effect"] in used:
+                continue
+            cos = _cosine(lead["_ps"], other["_ps"])
+            if lead["chi2_drop"] - other["chi2_drop"] < ambiguity_chi2 and abs(cos) > 0.5:
+                members.append(other)
+        used.update(m["effect"] for m in members)
+        separations = []
+        for other in members[1:]:
+            separations.append({"effects": [lead["effect"], other["effect"]],
+                                "cosine": _cosine(lead["_ps"], other["_ps"]),
+                                "separating_tests": separating_tests(lead["shows_in"], other["shows_in"], designs_present)})
+        groups.append({"effects": [m["effect"] for m in members], "separations": separations})
+    return groups
+
+
+def separating_tests(shows_a: Sequence[str], shows_b: Sequence[str], designs_present: Sequence[str] = ()) -> list[str]:
+    """Test designs in which exactly one of two effects shows, those the dataset lacks first."""
+    from ..effects.base import TEST_DESIGNS
+    differ = sorted(set(shows_a) ^ set(shows_b), key=lambda d: (d in designs_present, d))
+    return [f"{d}: {TEST_DESIGNS.get(d, d)}" for d in differ] or ["no declared test design separates them: measure an observable beyond stress"]
+
+
+def _cosine(a: np.ndarray, b: np.ndarray) -> float:
+    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    return float(a @ b / (na * nb)) if na > 0 and nb > 0 else 0.0
+
+
+def worst_regime(errors: dict) -> str | None:
+    """The regime with the largest excess chi^2 (sum of (r/sigma)^2 - 1) that is positive, else None."""
+    regimes = [(e["excess_chi2"], name) for name, e in errors["regimes"].items() if e["excess_chi2"] > 0]
+    return max(regimes)[1] if regimes else None
+
+
+def decide(rows, groups, after_base, dof, p_misfit, errors_retuned, alpha, explained_fraction) -> dict:
+    """The verdict (see the module docstring, step 6)."""
+    best = rows[0] if rows else None
+    excess = max(after_base - dof, 0.0)
+    regime = worst_regime(errors_retuned)
+    if best is not None and best["significant"]:
+        explained = best["chi2_drop"] / excess if excess > 0 else 1.0
+        p_left = float(stats.chi2.sf(max(after_base - best["chi2_drop"], 0.0), max(dof - 1, 1)))
+        group = next((g["effects"] for g in groups if best["effect"] in g["effects"]), [best["effect"]])
+        if explained >= explained_fraction or p_left >= alpha:
+            text = f"missing effect: {best['effect']}"
+            if len(group) > 1:
+                text += f" (ambiguous with {', '.join(e for e in group if e != best['effect'])}: see the separating tests)"
+            return {"kind": "effect", "effect": best["effect"], "ambiguity_group": group, "text": text,
+                    "explained_fraction": min(explained, 1.0), "p_residual_after": p_left}
+        return {"kind": "unexplained", "regime": regime, "effect": None, "partial_candidate": best["effect"],
+                "explained_fraction": explained, "p_residual_after": p_left,
+                "text": f"unexplained residual in regime {regime} (the best candidate, {best['effect']}, explains only {explained:.0%} of it)"}
+    if p_misfit < alpha:
+        return {"kind": "unexplained", "regime": regime, "effect": None, "partial_candidate": None,
+                "text": f"unexplained residual in regime {regime}: no candidate explains it"}
+    return {"kind": "none", "effect": None, "regime": None, "text": "no significant missing effect"}
+
+
+# --- the driver: simulations with common random numbers -----------------------------------------
+
+DEFAULT_BASE_PARAMETERS = ("material.bond_stiffness_scale", "material.bond_strength_scale", "material.kn_n_per_m")
+"""What a user re-tunes before blaming a missing effect: bond stiffness, bond strength, ball stiffness."""
+DEFAULT_BASE_STEP = 0.25
+"""Relative finite-difference step [1] of the base-parameter sensitivities."""
+
+
+def _get_path(scene, dotted: str):
+    section, _, key = dotted.partition(".")
+    value = getattr(scene.get(section), key, None) if scene.get(section) is not None else None
+    if value is None or isinstance(value, bool) or not isinstance(value, (int, float)):
+        from ..errors import InputError
+        raise InputError(scene.source, dotted, "is not a numeric scene parameter", "name a base parameter like material.kn_n_per_m")
+    return float(value)
+
+
+def active_effects(scene) -> dict:
+    """{name: strength} of the scene's effects that are off null."""
+    from ..effects.apply import scene_effects
+    from ..effects.base import get_effect
+    out = {}
+    for name, params in scene_effects(scene).items():
+        effect = get_effect(name)
+        if not effect.is_null(params):
+            out[name] = getattr(params, effect.strength)
+    return out
+
+
+def candidate_overrides(scene, effect, coefficient: float = 1.0) -> dict:
+    """Overrides switching ``effect`` on at null + coefficient * (probe - null)."""
+    value = effect.null + coefficient * (effect.probe - effect.null)
+    return {f"effects.{effect.name}.{effect.strength}": float(value)}
+
+
+def coefficient_bounds(effect) -> tuple[float, float]:
+    """Bounds of the diagnosis coefficient c (strength = null + c (probe - null)) from the strength's bounds."""
+    lo, hi = effect.strength_bounds
+    span = effect.probe - effect.null
+    a, b = (lo - effect.null) / span, (hi - effect.null) / span
+    return (min(a, b), max(a, b))
+
+
+def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_parameters: Sequence[str] = DEFAULT_BASE_PARAMETERS,
+             executor=None, alpha: float = DEFAULT_ALPHA, ambiguity_chi2: float = DEFAULT_AMBIGUITY_CHI2,
+             base_step: float = DEFAULT_BASE_STEP) -> dict:
+    """Simulate the base model, its base-parameter sensitivities and every candidate's signature on the same
+    structure seed, then :func:`linear_diagnosis`. Returns the JSON-ready report."""
+    from ..effects.base import get_effect, list_effects
+    from .compare import comparable, predictions, run_scenes, scenes_for_targets
+    from .targets import designs_present, simulated_targets, skipped_tests
+
+    sims = simulated_targets(list(targets))
+    present = active_effects(scene)
+    names = [e.name for e in list_effects()] if candidates is None else list(candidates)
+    effects = [get_effect(n, "--candidates") for n in names if n not in present]
+    base_values = {p: _get_path(scene, p) for p in base_parameters}
+
+    variants: list[tuple[str, dict]] = [("base", {})]
+    variants += [(f"base:{p}", {p: base_values[p] * (1.0 + base_step)}) for p in base_parameters]
+    variants += [(f"effect:{e.name}", candidate_overrides(scene, e)) for e in effects]
+    base_scenes = scenes_for_targets(scene, sims)
+    scenes, labels, index = [], [], {}
+    for label, changes in variants:
+        for k, target in enumerate(sims):
+            acts = True
+            if label.startswith("effect:"):
+                effect = get_effect(label.split(":", 1)[1])
+                acts = effect.acts_at(base_scenes[k].get("protocol"), effect.with_strength(effect.probe))
+            if acts:
+                index[(label, k)] = len(scenes)
+                scenes.append(scenes_for_targets(scene, [target], changes)[0])
+                labels.append(f"{label} @ {target.test_id}")
+    records = run_scenes(scenes, executor, desc="diagnose", labels=labels)
+
+    def preds(label):
+        recs = [records[index[(label, k)]] if (label, k) in index else records[index[("base", k)]] for k in range(len(sims))]
+        return predictions(sims, recs)
+
+    base_pred = preds("base")
+    all_blocks = [b for t in sims for b in t.blocks]
+    blocks, kept, missing = comparable(all_blocks, base_pred)
+    keep = [all(np.isfinite(p)) for p in base_pred]
+
+    def kept_only(values):
+        return [v for v, k in zip(values, keep) if k]
+
+    residual = [b.measured - p for b, p in zip(blocks, kept)]
+    base_columns = {}
+    for p in base_parameters:
+        step = base_values[p] * base_step
+        base_columns[p] = [np.nan_to_num((q - b0) / step) for q, b0 in zip(kept_only(preds(f"base:{p}")), kept)]
+    cands = []
+    for e in effects:
+        signature = [np.nan_to_num(q - b0) for q, b0 in zip(kept_only(preds(f"effect:{e.name}")), kept)]
+        cands.append(Candidate(e.name, signature, coefficient_bounds(e), tuple(e.shows_in), e.meaning))
+    report = linear_diagnosis(blocks, residual, base_columns, cands, alpha=alpha, ambiguity_chi2=ambiguity_chi2,
+                              designs_present=designs_present(list(targets)))
+    by_name = {e.name: e for e in effects}
+    for row in report["candidates"]:
+        e = by_name[row["effect"]]
+        row["expected_strength"] = e.null + row["coefficient"] * (e.probe - e.null)
+        row["strength_parameter"] = e.strength
+        row["unit"] = e.unit
+        row["declared_regimes"] = list(e.regimes)
+        row["conditions"] = e.conditions
+    report["scene"] = scene.source
+    report["already_in_scene"] = present
+    report["tests"] = [{"id": t.test_id, "replicates": t.replicate_ids, "kind": t.kind, "conditions": t.conditions,
+                        "regimes": t.regimes.summary() if t.regimes else {}} for t in sims]
+    report["not_compared"] = {"missing_in_simulation": missing, "skipped": skipped_tests(list(targets))}
+    report["simulations"] = len(scenes)
+    report["noise"] = sorted({f"{b.test_id}.{b.quantity}: {b.noise_source}" for b in blocks})
+    return report
+
+
+def format_report(report: dict) -> str:
+    """The readable table printed by ``aerowarp diagnose``."""
+    lines = [f"Diagnosis of {report.get('scene', 'the model')} ({report['points']} compared points, "
+             f"{report.get('simulations', '?')} simulations)", "", "Where the model fails (relative RMS error; chi2 per point):"]
+    now, retuned = report["errors"], report["errors_after_base_retune"]
+    lines.append(f"  {'':<30}{'now':>9}{'chi2/pt':>9}{'after base re-tune':>20}")
+    for key, title in (("tests", "test"), ("regimes", "regime")):
+        for name in sorted(now[key]):
+            e, r = now[key][name], retuned[key][name]
+            lines.append(f"  {title + ' ' + name:<30}{e['relative_rms']:>9.3f}{e['chi2_per_point']:>9.2f}{r['relative_rms']:>20.3f}")
+    lines += ["", f"Misfit after re-tuning {', '.join(report['base_parameters']) or 'nothing'}: chi2 = {report['chi2_after_base_retune']:.1f} "
+              f"on {report['dof_after_base_retune']} dof (p = {report['p_misfit_after_base_retune']:.2g})", "",
+              "Candidates, ranked by the chi2 each is expected to remove:",
+              f"  {'effect':<26}{'chi2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'strength':>11}{'error now->after':>18}  fixes"]
+    for row in report["candidates"]:
+        lines.append(f"  {row['effect']:<26}{row['chi2_drop']:>10.1f}{row['p_value_corrected']:>11.2g}{'yes' if row['significant'] else 'no':>8}"
+                     f"{row.get('expected_strength', row['coefficient']):>11.3g}{row['expected_error_before']:>9.3f}->{row['expected_error_after']:<8.3f} "
+                     f"{', '.join(row['fixes_regimes'] + row['fixes_tests']) or '-'}")
+    for group in report["ambiguity_groups"]:
+        if len(group["effects"]) > 1:
+            lines.append(f"  ambiguity group: {', '.join(group['effects'])}")
+            for sep in group["separations"]:
+                lines.append(f"    to tell {sep['effects'][0]} from {sep['effects'][1]}: {sep['separating_tests'][0]}")
+    if report.get("already_in_scene"):
+        lines.append(f"  already in the scene (not candidates): {', '.join(report['already_in_scene'])}")
+    lines += ["", f"Verdict: {report['verdict']['text']}"]
+    return "\n".join(lines)

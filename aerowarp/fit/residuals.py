@@ -1,0 +1,127 @@
+"""Residual blocks, their noise model and whitening: the statistics shared by compare, diagnose and add-effect.
+
+A *block* is one compared quantity of one test: a curve (stress against strain, or another observable
+against strain) or a scalar feature (modulus, strength, failure strain). Its noise is a Gaussian
+process: per-point standard deviation sigma_i [unit of the quantity] and, along a curve, an
+exponential (Ornstein-Uhlenbeck) correlation exp(-|x_i - x_j| / l) in the path coordinate x
+(cumulative |strain change|), which is what neighbouring points of a specimen-to-specimen deviation
+look like. ``whiten`` maps a residual r to L^-1 r with L L^T = Sigma, so that pure noise becomes
+independent N(0, 1) entries: chi^2 = |L^-1 r|^2 then follows a chi^2 law with as many degrees of
+freedom as points.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy.linalg import cho_factor, solve_triangular
+
+MIN_CORRELATION_LENGTH = 1e-9
+
+
+@dataclasses.dataclass
+class Block:
+    """One compared quantity of one test.
+
+    ``x``: path coordinate [1] of each point (cumulative |strain change|; empty meaning for features),
+    ``strain``: strain [1] of each point, ``measured``: the measured values, ``sigma``: noise of
+    (measured - model) per point, in the quantity's unit, ``corr_length``: correlation length [1]
+    along ``x`` (0: independent points), ``labels``: regime (curves) or feature name of each point.
+    """
+
+    test_id: str
+    quantity: str
+    kind: str            # "curve" or "feature"
+    x: np.ndarray
+    strain: np.ndarray
+    measured: np.ndarray
+    sigma: np.ndarray
+    corr_length: float
+    labels: np.ndarray
+    scale: float         # the block's magnitude [unit] for relative errors: max |measured|
+    noise_source: str = "stated"
+    shift_fraction: float = 0.0   # share [1] of the noise variance that is one level shift of the whole curve
+
+    @property
+    def n(self) -> int:
+        return int(self.measured.size)
+
+    def covariance(self) -> np.ndarray:
+        """Sigma = D C D: C_ij = (1 - f) exp(-|x_i - x_j| / l) + f, f the level-shift share (identity when l = 0)."""
+        sigma = np.asarray(self.sigma, float)
+        if self.corr_length <= MIN_CORRELATION_LENGTH or self.n == 1:
+            return np.diag(sigma ** 2)
+        dx = np.abs(self.x[:, None] - self.x[None, :])
+        f = float(np.clip(self.shift_fraction, 0.0, 0.95))
+        return sigma[:, None] * ((1.0 - f) * np.exp(-dx / self.corr_length) + f) * sigma[None, :]
+
+    def cholesky(self) -> np.ndarray:
+        """Lower Cholesky factor of the covariance, with a 1e-9 relative jitter for coincident points."""
+        cov = self.covariance()
+        jitter = 1e-9 * float(np.mean(np.diag(cov)))
+        factor, _ = cho_factor(cov + jitter * np.eye(self.n), lower=True)
+        return np.tril(factor)
+
+
+class Whitener:
+    """Whitens stacked block vectors: one Cholesky factor per block, computed once."""
+
+    def __init__(self, blocks: list[Block]):
+        self.blocks = blocks
+        self.factors = [block.cholesky() for block in blocks]
+        self.sizes = [block.n for block in blocks]
+
+    def __call__(self, per_block: list[np.ndarray]) -> np.ndarray:
+        """L^-1 v for each block's vector v (same order as the blocks), stacked."""
+        parts = [solve_triangular(factor, np.asarray(v, float), lower=True) for factor, v in zip(self.factors, per_block)]
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def matrix(self, columns: list[list[np.ndarray]]) -> np.ndarray:
+        """Columns (each a list of per-block vectors) whitened into an (N, K) matrix."""
+        if not columns:
+            return np.zeros((sum(self.sizes), 0))
+        return np.column_stack([self(column) for column in columns])
+
+
+def path_coordinate(strain) -> np.ndarray:
+    """Cumulative |strain change| [1] from the first point: equals the strain on a monotonic curve."""
+    eps = np.asarray(strain, float)
+    if eps.size == 0:
+        return eps
+    return np.concatenate([[0.0], np.cumsum(np.abs(np.diff(eps)))]) + eps[0]
+
+
+def correlation_length_from_deviations(x: np.ndarray, deviations: np.ndarray) -> float:
+    """Correlation length [1] of replicate deviations (rows: replicates, on the common grid ``x``), from
+    the lag-1 autocorrelation rho: l = -dx / ln(rho) for an exponential correlation."""
+    dev = np.asarray(deviations, float)
+    if dev.ndim != 2 or dev.shape[1] < 3 or x.size < 3:
+        return 0.0
+    dx = float(np.median(np.diff(x)))
+    num = float(np.sum(dev[:, 1:] * dev[:, :-1]))
+    den = float(np.sum(dev ** 2))
+    if den <= 0 or dx <= 0:
+        return 0.0
+    rho = float(np.clip(num / den, 1e-3, 0.999))
+    return -dx / np.log(rho)
+
+
+def smooth_positive(values: np.ndarray, floor: float) -> np.ndarray:
+    """A running-median-then-mean smoothing of a noise profile, floored at ``floor``."""
+    from scipy.ndimage import median_filter, uniform_filter1d
+    values = np.asarray(values, float)
+    if values.size >= 5:
+        width = max(3, values.size // 15)
+        values = uniform_filter1d(median_filter(values, size=width, mode="nearest"), size=width, mode="nearest")
+    return np.maximum(values, floor)
+
+
+def shift_fraction_from_deviations(deviations: np.ndarray) -> float:
+    """Share [1] of replicate deviation variance (rows: replicates, normalised) that is a level shift of the whole curve."""
+    dev = np.asarray(deviations, float)
+    if dev.ndim != 2 or dev.shape[1] < 3:
+        return 0.0
+    total = float(np.mean(dev ** 2))
+    level = float(np.mean(np.mean(dev, axis=1) ** 2))
+    return level / total if total > 0 else 0.0

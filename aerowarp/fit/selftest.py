@@ -1,0 +1,262 @@
+"""Proof on hidden effects: synthetic measurements with one effect switched on, then diagnose and add-effect.
+
+Each case makes a dataset with the simulator itself: one effect (or none: a null case) switched on at a
+random strength, on structure seeds different from the model's, with replicate specimens (one seed
+each) and correlated measurement noise added to each replicate curve. The design has three tests
+(§6.1): a cyclic compression at the reference rate and room temperature (unloading loops, into the
+granular regime past 60 %), a monotonic test at 100x the reference rate, and one at -196 °C. The
+model (same scene, its own structure seed, no effect) is then diagnosed against the data; where an
+effect is named it is added (fitted) and the error before and after is recorded. An effect outside the
+library (``outside_ks_softening``: the ball shear stiffness ks falls; registered only to make data) checks
+that a mechanism no candidate has is reported as an unexplained residual, in the regime where its own
+signature (after projecting out the base parameters) is largest.
+
+Because the model's simulations (base, sensitivities, signatures) do not depend on the data, they are
+computed once and shared by every case through the run cache.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..effects.base import Effect, get_effect, list_effects, register_effect
+from ..scene import parse_scene
+from .cache import RunCache
+from .executor import Executor
+
+CI_SCENE = {
+    "name": "hidden_effects_ci",
+    "description": "CI-size model for the hidden-effect self-test: 300 DLCA particles, weak bonds, slow platens",
+    "structure": {"particles": 300, "box_m": [7.0e-8, 7.0e-8, 7.0e-8], "seed": 1},
+    "material": {"bond_tensile_strength_pa": 5.0e6, "bond_shear_strength_pa": 5.0e6},
+    "protocol": {"kind": "compression", "target_strain": 0.7, "log_rows": 200, "platen_step_m": 5.0e-12},
+}
+"""The model scene of the self-test (seconds per run on one core)."""
+
+DESIGN = (
+    {"id": "cyclic_rt", "kind": "cyclic_compression", "strain_rate_per_s": 0.0035, "temperature_c": 21.0,
+     "path": (0.25, 0.12, 0.5, 0.35, 0.7)},
+    {"id": "rate_100x", "kind": "compression", "strain_rate_per_s": 0.35, "temperature_c": 21.0, "path": (0.3,)},
+    {"id": "cryo", "kind": "compression", "strain_rate_per_s": 0.0035, "temperature_c": -196.0, "path": (0.3,)},
+)
+"""The three measured tests of every synthetic dataset."""
+
+STRENGTH_RANGE = (0.7, 2.0)
+"""A hidden effect's strength is null + u (probe - null), u log-uniform in this range (clipped to bounds)."""
+from .outside_effect import OUTSIDE
+
+
+def outside_effect() -> Effect:
+    """The effect outside the library (:mod:`aerowarp.fit.outside_effect`), registered only while data are made."""
+    from . import outside_effect as module
+    return module.OUTSIDE_EFFECT
+
+
+def _register_outside() -> None:
+    """Register the outside effect here and in every worker process started later (via the plug-in variable)."""
+    import os
+    from ..effects.base import PLUGIN_ENV
+    modules = [m for m in os.environ.get(PLUGIN_ENV, "").split(os.pathsep) if m]
+    if "aerowarp.fit.outside_effect" not in modules:
+        os.environ[PLUGIN_ENV] = os.pathsep.join(modules + ["aerowarp.fit.outside_effect"])
+    register_effect(outside_effect(), replace=True)
+
+
+@dataclasses.dataclass
+class Case:
+    """One self-test case: the hidden effect (None: a null case) and its strength."""
+
+    index: int
+    effect: str | None
+    strength: float
+    data_seed: int
+
+
+def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: int = 0, effects=None) -> list[Case]:
+    """Cases covering every library effect ``n_per_effect`` times, ``n_null`` null cases and ``outside`` outside-library ones."""
+    rng = np.random.default_rng(seed)
+    cases = []
+    names = [e.name for e in list_effects() if e.name != OUTSIDE] if effects is None else list(effects)
+    plan = [n for n in names for _ in range(n_per_effect)] + [None] * n_null + [OUTSIDE] * outside
+    for k, name in enumerate(plan):
+        strength = 0.0
+        if name is not None:
+            effect = get_effect(name) if name != OUTSIDE else outside_effect()
+            u = math.exp(rng.uniform(*np.log(STRENGTH_RANGE)))
+            lo, hi = effect.strength_bounds
+            strength = float(np.clip(effect.null + u * (effect.probe - effect.null), lo, hi if hi < math.inf else 1e300))
+            if name == "prune_dead_ends":
+                strength = min(strength, 0.6)   # keep most of a small, nearly loop-free specimen
+        cases.append(Case(k, name, strength, data_seed=1000 + 17 * k))
+    return cases
+
+
+def model_scene(raw: dict | None = None):
+    return parse_scene(raw or CI_SCENE, "selftest-model")
+
+
+def _test_overrides(test: dict) -> dict:
+    out = {"protocol.strain_rate_per_s": test["strain_rate_per_s"], "protocol.temperature_c": test["temperature_c"]}
+    if test["kind"] == "cyclic_compression":
+        out |= {"protocol.kind": "cyclic", "protocol.cyclic_strains": list(test["path"])}
+    else:
+        out |= {"protocol.kind": "compression", "protocol.target_strain": test["path"][-1]}
+    return out
+
+
+def correlated_noise(rng, x: np.ndarray, amplitude: float, length: float) -> np.ndarray:
+    """Gaussian noise of standard deviation ``amplitude`` with correlation exp(-|dx|/length) along ``x``."""
+    cov = np.exp(-np.abs(x[:, None] - x[None, :]) / length) + 1e-9 * np.eye(x.size)
+    return amplitude * (np.linalg.cholesky(cov) @ rng.normal(size=x.size))
+
+
+def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = 3, noise_rel: float = 0.02,
+                  noise_corr: float = 0.03, points: int = 100) -> Path:
+    """Simulate the case's data (hidden effect on, data seeds) and write ``dataset.toml`` + curve CSVs."""
+    import tomli_w
+    from .compare import run_scenes
+    from .residuals import path_coordinate
+    folder.mkdir(parents=True, exist_ok=True)
+    hidden = {} if case.effect is None else {f"effects.{case.effect}.{_strength_name(case.effect)}": case.strength}
+    scenes, names = [], []
+    for test in DESIGN:
+        for r in range(replicates):
+            scenes.append(scene.with_overrides(hidden | _test_overrides(test) | {"structure.seed": case.data_seed + r}))
+            names.append((test, r))
+    records = run_scenes(scenes, executor, desc=f"data case {case.index}")
+    rng = np.random.default_rng(case.data_seed)
+    tests = []
+    for (test, r), record in zip(names, records):
+        e, s = np.asarray(record["curve"]["strain"]), np.asarray(record["curve"]["stress_pa"])
+        x = path_coordinate(e)
+        grid = np.linspace(x[0], x[-1], points)
+        e, s = np.interp(grid, x, e), np.interp(grid, x, s)
+        s = s + correlated_noise(rng, grid, noise_rel * float(np.max(np.abs(s))), noise_corr)
+        csv = folder / f"{test['id']}_r{r}.csv"
+        csv.write_text("strain,stress_pa\n" + "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in zip(e, s)))
+        entry = {"id": f"{test['id']}_r{r}", "kind": test["kind"], "strain_rate_per_s": test["strain_rate_per_s"],
+                 "temperature_c": test["temperature_c"], "curve": csv.name}
+        if r > 0:
+            entry["same_as"] = f"{test['id']}_r0"
+        tests.append(entry)
+    path = folder / "dataset.toml"
+    path.write_text(tomli_w.dumps({"name": f"hidden effect case {case.index}", "test": tests}))
+    return path
+
+
+def _strength_name(name: str) -> str:
+    return (outside_effect() if name == OUTSIDE else get_effect(name)).strength
+
+
+def run_case(case: Case, scene, executor, folder: Path, add: bool = True) -> dict:
+    """Make the case's data, diagnose, and add the named effect; the outcome as a dict."""
+    from .add_effect import add_effect
+    from .compare import load_targets
+    from .diagnose import diagnose
+    started = time.perf_counter()
+    dataset = write_dataset(folder / f"case_{case.index:02d}", case, scene, executor)
+    targets = load_targets(dataset)
+    candidates = [e.name for e in list_effects() if e.name != OUTSIDE]
+    report = diagnose(scene, targets, candidates=candidates, executor=executor)
+    verdict = report["verdict"]
+    group = verdict.get("ambiguity_group") or ([verdict["effect"]] if verdict.get("effect") else [])
+    out = {"case": case.index, "hidden": case.effect, "strength": case.strength, "verdict": verdict["kind"],
+           "named": verdict.get("effect"), "group": group, "regime": verdict.get("regime"),
+           "top_candidates": [(c["effect"], round(c["chi2_drop"], 1)) for c in report["candidates"][:3]],
+           "error_before": report["candidates"][0]["expected_error_before"] if report["candidates"] else None}
+    if case.effect is None:
+        out["correct"] = verdict["kind"] == "none"
+    elif case.effect == OUTSIDE:
+        out["correct"] = verdict["kind"] != "effect"
+    else:
+        out["correct"] = case.effect in group
+    if add and verdict["kind"] == "effect":
+        named = verdict["effect"]
+        start = next(c["expected_strength"] for c in report["candidates"] if c["effect"] == named)
+        outcome = add_effect(scene, named, targets, executor, start=start)
+        out["error_before"], out["error_after"] = outcome.before.error(), outcome.after.error()
+        out["error_drop"] = 1.0 - out["error_after"] / out["error_before"] if out["error_before"] > 0 else 0.0
+        out["fitted_strength"] = outcome.strength
+    out["seconds"] = time.perf_counter() - started
+    return out
+
+
+def outside_regime(scene, executor, folder: Path) -> str | None:
+    """The regime where the outside effect's signature, base parameters projected out, is largest (the 'right' regime)."""
+    from .compare import load_targets
+    from .diagnose import DEFAULT_BASE_PARAMETERS, DEFAULT_BASE_STEP, _get_path, orthonormal_basis, project_out
+    from .compare import comparable, predictions, run_scenes, scenes_for_targets
+    from .residuals import Whitener
+    case = Case(-1, None, 0.0, data_seed=999)
+    targets = load_targets(write_dataset(folder / "outside_reference", case, scene, executor))
+    sims = [t for t in targets if t.blocks]
+    variants = [{}] + [{p: _get_path(scene, p) * (1 + DEFAULT_BASE_STEP)} for p in DEFAULT_BASE_PARAMETERS]
+    variants.append({f"effects.{OUTSIDE}.softening": outside_effect().probe})
+    preds = []
+    for changes in variants:
+        records = run_scenes(scenes_for_targets(scene, sims, changes), executor, desc="outside signature")
+        preds.append(predictions(sims, records))
+    blocks = [b for t in sims for b in t.blocks]
+    whiten = Whitener(blocks)
+    base = whiten.matrix([[q - b for q, b in zip(p, preds[0])] for p in preds[1:-1]])
+    signature_raw = [q - b for q, b in zip(preds[-1], preds[0])]
+    projected = project_out(orthonormal_basis(base), whiten(signature_raw))
+    # back to raw units block by block, then the regime with the largest sum of (s/sigma)^2
+    basis = orthonormal_basis(base)
+    removed = [s for s in signature_raw]
+    delta = np.linalg.lstsq(base, whiten(signature_raw) - projected, rcond=None)[0] if basis.shape[1] else np.zeros(0)
+    cols = [[q - b for q, b in zip(p, preds[0])] for p in preds[1:-1]]
+    for j, d in enumerate(delta):
+        removed = [r - d * c for r, c in zip(removed, cols[j])]
+    totals: dict[str, float] = {}
+    for block, r in zip(blocks, removed):
+        for label in np.unique(block.labels):
+            mask = block.labels == label
+            totals[str(label)] = totals.get(str(label), 0.0) + float(np.sum((r[mask] / block.sigma[mask]) ** 2))
+    return max(totals, key=totals.get) if totals else None
+
+
+def summarize(results: list[dict], right_regime: str | None = None) -> dict:
+    """Top-1 accuracy, median error drop, false-positive rate and the outside-effect outcome."""
+    effect_cases = [r for r in results if r["hidden"] not in (None, OUTSIDE)]
+    null_cases = [r for r in results if r["hidden"] is None]
+    outside_cases = [r for r in results if r["hidden"] == OUTSIDE]
+    drops = [r["error_drop"] for r in effect_cases if "error_drop" in r and r["correct"]]
+    per_effect: dict[str, list] = {}
+    for r in effect_cases:
+        per_effect.setdefault(r["hidden"], []).append(bool(r["correct"]))
+    return {
+        "cases": len(results),
+        "top1_accuracy": float(np.mean([r["correct"] for r in effect_cases])) if effect_cases else None,
+        "per_effect_accuracy": {k: float(np.mean(v)) for k, v in per_effect.items()},
+        "median_error_drop": float(np.median(drops)) if drops else None,
+        "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
+        "outside": [{"verdict": r["verdict"], "regime": r["regime"], "right_regime": right_regime,
+                     "correct": r["verdict"] == "unexplained" and (right_regime is None or r["regime"] == right_regime)}
+                    for r in outside_cases],
+    }
+
+
+def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: int = 0, effects=None, workers: int | None = None,
+                 backend: str = "auto", cache_folder: Path | None = None, folder: Path | None = None, progress: bool = True,
+                 scene_raw: dict | None = None) -> dict:
+    """The whole self-test; returns {"cases": [...], "summary": {...}, "seconds": ...}."""
+    _register_outside()
+    scene = model_scene(scene_raw)
+    cases = make_cases(n_per_effect, n_null, outside, seed, effects)
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="aerowarp-selftest-") as tmp:
+        base = Path(folder) if folder else Path(tmp)
+        cache = RunCache(cache_folder or (Path(tmp) / "cache"))
+        with Executor(backend=backend, workers=workers, cache=cache, progress=progress) as executor:
+            results = []
+            for case in cases:
+                results.append(run_case(case, scene, executor, base))
+            right = outside_regime(scene, executor, base) if outside else None
+    return {"cases": results, "summary": summarize(results, right), "seconds": time.perf_counter() - started}

@@ -1,0 +1,1 @@
+"""Virtual laboratory tests: what the platens do, and the loop that drives the solver."""

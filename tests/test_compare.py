@@ -1,0 +1,54 @@
+"""compare: a scene against data it made itself has zero error; alignment of monotonic and cyclic curves; the CLI."""
+
+import json
+
+import numpy as np
+import pytest
+
+from aerowarp.cli import main
+from aerowarp.fit.compare import align_curve, compare, load_targets, run_scenes
+from aerowarp.fit.selftest import DESIGN, _test_overrides
+from aerowarp.scene import parse_scene
+
+SCENE = {"structure": {"particles": 150, "box_m": [6.0e-8, 6.0e-8, 6.0e-8], "seed": 2},
+         "material": {"bond_tensile_strength_pa": 5.0e6, "bond_shear_strength_pa": 5.0e6},
+         "protocol": {"kind": "compression", "target_strain": 0.3, "log_rows": 120, "platen_step_m": 2.0e-11}}
+
+
+def test_align_curve_monotonic_and_cyclic():
+    e = np.linspace(0, 1, 11)
+    assert np.allclose(align_curve(e, 2 * e, [0.25, 0.5], cyclic=False), [0.5, 1.0])
+    path = np.concatenate([np.linspace(0, 0.5, 6), np.linspace(0.5, 0.2, 4), np.linspace(0.2, 0.8, 7)])
+    values = np.concatenate([np.linspace(0, 5, 6), np.linspace(5, 0, 4), np.linspace(0, 8, 7)])
+    # the point at strain 0.3 on the unloading branch and on the reloading branch get each branch's value
+    measured = np.array([0.0, 0.5, 0.3, 0.2, 0.3, 0.8])
+    out = align_curve(path, values, measured, cyclic=True)
+    assert out[2] == pytest.approx(5 * (0.3 - 0.2) / 0.3) and out[4] == pytest.approx(8 * (0.3 - 0.2) / 0.6)
+
+
+@pytest.mark.slow
+def test_a_scene_compared_with_its_own_simulation_has_zero_error(tmp_path):
+    scene = parse_scene(SCENE, "self.toml")
+    tests = []
+    designs = [DESIGN[0] | {"path": (0.15, 0.08, 0.3)}, DESIGN[1] | {"path": (0.2,)}]
+    records = run_scenes([scene.with_overrides(_test_overrides(t)) for t in designs])
+    for test, record in zip(designs, records):
+        csv = tmp_path / f"{test['id']}.csv"
+        csv.write_text("strain,stress_pa\n" + "".join(f"{float(a)!r},{float(b)!r}\n"
+                                                      for a, b in zip(record["curve"]["strain"], record["curve"]["stress_pa"])))
+        tests.append(f'[[test]]\nid = "{test["id"]}"\nkind = "{test["kind"]}"\nstrain_rate_per_s = {test["strain_rate_per_s"]}\n'
+                     f'temperature_c = {test["temperature_c"]}\ncurve = "{csv.name}"\n')
+    (tmp_path / "dataset.toml").write_text('name = "self"\n' + "\n".join(tests))
+    targets = load_targets(tmp_path / "dataset.toml")
+    comparison = compare(scene, targets)
+    assert comparison.error() < 1e-3          # only the resampling to 120 points remains
+    assert {"elastic", "unloading"} <= set(comparison.errors()["regimes"])
+    scene_file = tmp_path / "scene.toml"
+    import tomli_w
+    scene_file.write_text(tomli_w.dumps(SCENE))
+    assert main(["compare", str(scene_file), "--data", str(tmp_path / "dataset.toml"), "--out", str(tmp_path / "cmp"),
+                 "--executor", "serial", "--no-cache", "--quiet"]) == 0
+    report = json.loads((tmp_path / "cmp" / "compare.json").read_text())
+    assert report["error"] < 1e-3 and (tmp_path / "cmp" / "cyclic_rt.png").is_file()
+    assert main(["compare", str(scene_file), "--data", str(tmp_path / "dataset.toml"), "--out", str(tmp_path / "cmp"),
+                 "--executor", "serial", "--no-cache", "--quiet"]) == 2     # refuses to overwrite

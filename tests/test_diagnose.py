@@ -1,0 +1,105 @@
+"""Diagnosis statistics on a synthetic linear model where the truth is known, and regime detection."""
+
+import numpy as np
+import pytest
+
+from aerowarp.fit.diagnose import Candidate, bounded_coefficient, drop_p_value, linear_diagnosis, orthonormal_basis, project_out
+from aerowarp.fit.regimes import densification_onset, detect_regimes
+from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations
+
+X = np.linspace(0.0, 0.8, 120)
+LABELS = np.where(X < 0.04, "elastic", np.where(X < 0.6, "plateau", "densification"))
+BASE = {"stiffness": [X, X], "strength": [np.minimum(X, 0.3)] * 2}
+CANDIDATES = [Candidate("densify", [60 * np.clip(X - 0.6, 0, None) ** 2] * 2, shows_in=("densification",)),
+              Candidate("rate", [3 * X, 0 * X], shows_in=("rate_sweep",)),
+              Candidate("hump", [3 * np.exp(-((X - 0.3) / 0.05) ** 2)] * 2, shows_in=("unloading",)),
+              Candidate("densify_too", [70 * np.clip(X - 0.6, 0, None) ** 2.2] * 2, shows_in=("surface_area",))]
+
+
+def blocks():
+    return [Block(t, "stress_pa", "curve", X, X, np.ones_like(X), np.ones_like(X), 0.05, LABELS, 10.0) for t in ("a", "b")]
+
+
+def noise(rng):
+    cov = np.exp(-np.abs(X[:, None] - X[None, :]) / 0.05)
+    return np.linalg.cholesky(cov + 1e-9 * np.eye(X.size)) @ rng.normal(size=X.size)
+
+
+def test_whitening_turns_correlated_noise_into_unit_chi2():
+    rng = np.random.default_rng(0)
+    w = Whitener(blocks())
+    chi2 = [float(np.sum(w([noise(rng), noise(rng)]) ** 2)) for _ in range(300)]
+    assert np.mean(chi2) == pytest.approx(2 * X.size, rel=0.05)
+
+
+def test_correlation_length_is_recovered_from_replicates():
+    rng = np.random.default_rng(1)
+    deviations = np.vstack([noise(rng) for _ in range(40)])
+    assert correlation_length_from_deviations(X, deviations) == pytest.approx(0.05, rel=0.2)
+
+
+def test_projection_removes_what_base_parameters_absorb():
+    basis = orthonormal_basis(np.column_stack([X, X ** 2]))
+    assert np.allclose(project_out(basis, 2 * X - 3 * X ** 2), 0.0, atol=1e-12)
+    a, drop = bounded_coefficient(np.array([1.0, 0.0]), np.array([-2.0, 0.0]), (0.0, np.inf))
+    assert (a, drop) == (0.0, 0.0)                      # wrong sign: the physical bound forbids it
+    a, drop = bounded_coefficient(np.array([1.0, 0.0]), np.array([2.0, 1.0]), (0.0, np.inf))
+    assert (a, drop) == (2.0, 4.0)
+    assert drop_p_value(4.0, (0.0, np.inf)) == pytest.approx(0.5 * 0.0455, rel=0.01)
+
+
+def test_false_positive_rate_on_pure_noise_is_below_alpha_scale():
+    rng = np.random.default_rng(2)
+    verdicts = [linear_diagnosis(blocks(), [noise(rng), noise(rng)], BASE, CANDIDATES)["verdict"]["kind"] for _ in range(100)]
+    assert np.mean([v != "none" for v in verdicts]) <= 0.06
+
+
+@pytest.mark.parametrize("index,amplitude", [(0, 3.0), (1, 2.0), (2, 2.0)])
+def test_hidden_signature_is_named_despite_a_base_shift(index, amplitude):
+    rng = np.random.default_rng(10 + index)
+    truth = CANDIDATES[index]
+    hits = 0
+    for _ in range(20):
+        residual = [noise(rng) + amplitude * truth.signature[i] + 0.5 * BASE["stiffness"][i] for i in range(2)]
+        report = linear_diagnosis(blocks(), residual, BASE, CANDIDATES)
+        hits += truth.name in report["verdict"].get("ambiguity_group", [])
+    assert hits >= 18
+
+
+def test_near_collinear_candidates_form_an_ambiguity_group_with_a_separating_test():
+    rng = np.random.default_rng(5)
+    residual = [noise(rng) + 3.0 * CANDIDATES[0].signature[i] for i in range(2)]
+    report = linear_diagnosis(blocks(), residual, BASE, CANDIDATES)
+    group = report["ambiguity_groups"][0]
+    assert set(group["effects"]) == {"densify", "densify_too"}
+    assert "densification" in group["separations"][0]["separating_tests"][0] or "surface_area" in group["separations"][0]["separating_tests"][0]
+
+
+def test_a_residual_no_candidate_explains_is_reported_unexplained_in_its_regime():
+    rng = np.random.default_rng(6)
+    bump = np.where((X > 0.1) & (X < 0.25), -6 * np.sin((X - 0.1) / 0.15 * np.pi), 0.0)
+    report = linear_diagnosis(blocks(), [noise(rng) + bump, noise(rng) + bump], BASE, CANDIDATES)
+    assert report["verdict"]["kind"] == "unexplained"
+    assert report["verdict"]["regime"] == "plateau"
+
+
+def test_regimes_of_a_thesis_like_curve():
+    """Fig. 15 shape: linear to 4 % (~5 MPa), plateau, densification past ~60 %."""
+    strain = np.linspace(0, 0.77, 400)
+    stress = np.where(strain < 0.04, 128e6 * strain, 5.12e6 + 10e6 * (strain - 0.04)) + 2e9 * np.clip(strain - 0.6, 0, None) ** 2.2
+    regimes = detect_regimes(strain, stress)
+    assert regimes.names() == ["elastic", "yield", "plateau", "densification"]
+    assert regimes.bounds["elastic"][1] == pytest.approx(0.04, abs=0.003)
+    assert 0.55 < regimes.bounds["densification"][0] < 0.66
+    assert densification_onset(strain[:200], 128e6 * strain[:200]) is None
+
+
+def test_regimes_of_a_cyclic_and_a_brittle_curve():
+    strain = np.concatenate([np.linspace(0, 0.3, 100), np.linspace(0.3, 0.25, 20), np.linspace(0.25, 0.5, 80)])
+    envelope = lambda e: np.where(e < 0.04, 128e6 * e, 5.12e6 + 10e6 * (e - 0.04))
+    stress = envelope(strain)
+    stress[100:120] = np.linspace(stress[99], 0.0, 20)
+    regimes = detect_regimes(strain, stress)
+    assert "unloading" in regimes.names() and (regimes.labels[100:120] == "unloading").all()
+    brittle = np.linspace(0, 0.1, 100)
+    assert "softening" in detect_regimes(brittle, np.where(brittle < 0.05, 450e6 * brittle, 22.5e6 * (1 - 10 * (brittle - 0.05)))).names()

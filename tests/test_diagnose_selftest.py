@@ -1,0 +1,25 @@
+"""The hidden-effect self-test end to end, CI size: data made with the simulator, diagnose, add-effect.
+
+It checks the machinery (a report with a verdict for every case, add-effect lowering the error of the
+effect it fitted, model runs shared between cases through the cache). The accuracy figures over >= 20
+cases are in benchmarks/README.md (benchmarks/hidden_effects.py).
+"""
+
+import pytest
+
+from aerowarp.fit.selftest import run_selftest, summarize
+
+
+@pytest.mark.slow
+def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
+    out = run_selftest(n_per_effect=1, n_null=1, outside=0, effects=["densification_stiffening"], backend="serial",
+                       cache_folder=tmp_path / "cache", folder=tmp_path / "cases", progress=False)
+    cases = out["cases"]
+    assert [c["hidden"] for c in cases] == ["densification_stiffening", None]
+    for case in cases:
+        assert case["verdict"] in ("effect", "none", "unexplained")
+        if "error_after" in case:
+            assert case["error_after"] <= case["error_before"]
+    assert (tmp_path / "cases" / "case_00" / "dataset.toml").is_file()
+    summary = summarize(cases)
+    assert set(summary) >= {"top1_accuracy", "median_error_drop", "false_positive_rate", "outside"}

@@ -1,0 +1,79 @@
+"""The thesis scene, small (CI): a DLCA specimen compressed to 77 %, end to end through the API."""
+
+import numpy as np
+import pytest
+
+from aerowarp.api import simulate
+from aerowarp.scene import load_scene
+from aerowarp.structure.dlca import generate_dlca
+
+SCENE = "scenes/thesis_compression.toml"
+SMALL = {"structure.particles": 300, "structure.box_m": [5e-8, 5e-8, 1e-7], "protocol.platen_speed_m_s": 50.0,
+         "protocol.log_rows": 300}
+
+
+@pytest.fixture(scope="module")
+def small_scene():
+    return load_scene(SCENE, SMALL)
+
+
+@pytest.fixture(scope="module")
+def structure(small_scene):
+    return generate_dlca(small_scene.structure, "cpu")
+
+
+@pytest.fixture(scope="module")
+def result(small_scene, structure):
+    # Table 7's bonds need ~100 nm of stretch or ~3 rad of bending to fail (sigma_c/kn_bar = 104 nm),
+    # which a short run never reaches: weaken them 100x (bond_strength_scale) so that they break here.
+    return simulate(small_scene.with_overrides({"material.bond_strength_scale": 0.01}), structure)
+
+
+def test_reaches_77_percent_with_rising_stress(result):
+    curve = result.curve
+    assert curve["strain"][-1] == pytest.approx(0.77, abs=2e-3)
+    s = result.summary
+    assert s["stress_at_77_pa"] > s["stress_at_40_pa"] > 0
+    assert np.isfinite(s["modulus_pa"])
+    assert np.all(np.isfinite(curve["stress_pa"]))
+
+
+def test_bonds_break_and_are_logged_as_events(result):
+    s = result.summary
+    breaks = [e for e in result.events if e["kind"] == "bond_break"]
+    assert s["bonds_broken"] == len(breaks) > 0
+    assert result.curve["intact_bonds"][-1] == s["bonds_initial"] - s["bonds_broken"]
+    for e in breaks[:20]:
+        assert e["mode"] in ("tension", "shear") and 0 <= e["strain"] <= 0.78 and e["i"] < e["j"]
+    steps = [e["step"] for e in breaks]
+    assert steps == sorted(steps)
+    assert any(e["kind"] == "detachment" and e["size"] >= 1 for e in result.events)
+
+
+def test_summary_has_the_contract_keys(result, small_scene):
+    keys = ("modulus_pa", "stress_at_40_pa", "stress_at_77_pa", "strength_pa", "bonds_initial", "bonds_broken",
+            "poisson_ratio", "particle_steps_per_s", "steps", "dt_s", "seconds", "n", "seed", "strain_rate_per_s",
+            "temperature_c", "scene")
+    assert all(k in result.summary for k in keys)
+    assert result.summary["n"] == 300 and result.summary["strain_rate_per_s"] == 0.0035
+    assert result.summary["scene"]["material"]["bond_strength_scale"] == 0.01
+
+
+def test_same_seed_gives_the_same_curve(small_scene):
+    scene = small_scene.with_overrides({"protocol.target_strain": 0.1})
+    first = simulate(scene, generate_dlca(scene.structure, "cpu"))
+    second = simulate(scene, generate_dlca(scene.structure, "cpu"))
+    for column in first.curve:
+        if column != "lateral_strain":
+            assert np.array_equal(first.curve[column], second.curve[column]), column
+    np.testing.assert_array_equal(first.curve["lateral_strain"], second.curve["lateral_strain"])
+
+
+def test_cyclic_protocol_follows_the_strain_targets(small_scene, structure):
+    scene = small_scene.with_overrides({"protocol.kind": "cyclic", "protocol.cyclic_strains": [0.06, 0.02, 0.1]})
+    result = simulate(scene, structure)
+    strain = result.curve["strain"]
+    turn = int(np.argmax(strain > 0.0599))
+    assert strain.max() == pytest.approx(0.1, abs=2e-3)
+    assert np.min(strain[turn:]) == pytest.approx(0.02, abs=2e-3)      # unloaded back to 2 %
+    assert strain[-1] == pytest.approx(0.1, abs=2e-3)
