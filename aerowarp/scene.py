@@ -70,6 +70,20 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any], source
     return table
 
 
+def parse_set(items: list[str] | None) -> dict:
+    """``--set section.key=VALUE`` flags as overrides; VALUE is a TOML value (number, "string", [list], true)."""
+    overrides = {}
+    for item in items or []:
+        path, sep, text = item.partition("=")
+        if not sep or not path.strip():
+            raise InputError("--set", item, "is not section.key=VALUE", "write e.g. --set structure.particles=300")
+        try:
+            overrides[path.strip()] = tomllib.loads(f"value = {text.strip()}")["value"]
+        except tomllib.TOMLDecodeError:
+            overrides[path.strip()] = text.strip()
+    return overrides
+
+
 def parse_scene(raw: Mapping[str, Any], source: str) -> Scene:
     """Validate a raw scene table into a :class:`Scene`."""
     types_ = section_types()

@@ -7,7 +7,6 @@ rate on null cases, and the outside-library effect's verdict and regime.
 """
 
 import argparse
-import json
 import sys
 from pathlib import Path
 

@@ -1,7 +1,6 @@
 """Undamped elastic bonded clusters: energy is conserved, linear and angular momentum too."""
 
 import numpy as np
-import pytest
 
 from aerowarp.dem.model import Model
 from aerowarp.dem.params import Material

@@ -8,7 +8,8 @@ import sys
 from ..errors import InputError
 from ..outputs import atomic_dir, refuse_overwrite
 from ..scene import load_scene
-from .sweep_cmd import add_executor_arguments, add_scene_arguments, executor_from_args, parse_set
+from ..scene import parse_set
+from .sweep_cmd import add_executor_arguments, add_scene_arguments, executor_from_args
 
 NOT_REACHED_EXIT = 3
 """Exit status of a calibration that could not reach the data (its outputs are still written)."""

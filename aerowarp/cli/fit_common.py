@@ -6,7 +6,8 @@ import argparse
 from pathlib import Path
 
 from ..scene import load_scene
-from .sweep_cmd import add_executor_arguments, executor_from_args, parse_set
+from ..scene import parse_set
+from .sweep_cmd import add_executor_arguments, executor_from_args
 
 
 def add_common_arguments(parser: argparse.ArgumentParser, out_help: str) -> None:

@@ -4,17 +4,16 @@ write the result folder (curve.csv, events.csv, summary.json) atomically."""
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import InputError
 from ..outputs import atomic_dir, refuse_overwrite
-from ..scene import Scene, load_scene, parse_scene
-from ..structure.structure import Structure, load_structure
+from ..record.options import add_recording_arguments, build_recorders
+from ..scene import Scene, load_scene, parse_scene, parse_set
+from ..structure.structure import load_structure
+from ..warp_setup import check_device
 
 # flag -> dotted scene path; each flag overrides the scene value and is validated like it
 RUN_FLAGS = {
@@ -58,6 +57,8 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--device", default=None, help="warp device, e.g. cpu or cuda:0")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary on stdout")
     group = parser.add_argument_group("scene overrides (SI units)")
+    group.add_argument("--set", action="append", metavar="section.key=VALUE",
+                       help="override any scene value, e.g. --set material.bond_strength_scale=0.1 (repeatable)")
     for flag, (_, kind, text) in RUN_FLAGS.items():
         group.add_argument("--" + flag.replace("_", "-"), dest=flag, type=kind, default=None, help=text)
     for flag, (_, text) in {**LOADING_FLAGS, **RADIUS_FLAGS}.items():
@@ -73,18 +74,13 @@ def register(subparsers) -> None:
                     "with the [material] micro-parameters and write curve.csv, events.csv and summary.json into "
                     "--out. Flags override scene values. Progress on stderr; a failed run leaves no folder.")
     add_run_arguments(parser)
-    try:
-        from ..record.options import add_recording_arguments
-    except ImportError:  # the recording options are optional
-        add_recording_arguments = None
-    if add_recording_arguments is not None:
-        add_recording_arguments(parser)
+    add_recording_arguments(parser)
     parser.set_defaults(func=run_run)
 
 
 def scene_from_args(args: argparse.Namespace) -> Scene:
     """The scene with every given flag applied (validated like the file)."""
-    scene = load_scene(args.scene)
+    scene = load_scene(args.scene, parse_set(args.set))
     raw = json.loads(json.dumps(scene.raw))  # deep copy of plain TOML data
     for flag, (path, _, _) in RUN_FLAGS.items():
         value = getattr(args, flag, None)
@@ -113,32 +109,16 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
     return parse_scene(raw, scene.source)
 
 
-def read_structure(path: Path) -> Structure:
-    """Load a structure file; a file without a 'periodic' array (YADE peer) is non-periodic."""
-    structure = load_structure(path)
-    with np.load(path, allow_pickle=False) as data:
-        has_periodic = "periodic" in data
-    if not has_periodic:
-        structure = dataclasses.replace(structure, periodic=(False, False, False))
-    return structure
-
-
 def run_run(args: argparse.Namespace) -> int:
     from ..api import scene_protocol, simulate
 
     scene = scene_from_args(args)
-    structure = read_structure(args.structure) if args.structure is not None else None
+    structure = load_structure(args.structure) if args.structure is not None else None
     refuse_overwrite(args.out, args.overwrite, "result folder")
     protocol = scene_protocol(scene)
     with atomic_dir(args.out, args.overwrite) as folder:
-        recorders = []
-        try:
-            from ..record.options import build_recorders
-        except ImportError:
-            build_recorders = None
-        if build_recorders is not None:
-            recorders = build_recorders(args, folder, max_strain=max(protocol.strain_path))
-        result = simulate(scene, structure, recorders, progress=not args.quiet, device=args.device)
+        recorders = build_recorders(args, folder, max_strain=max(protocol.strain_path))
+        result = simulate(scene, structure, recorders, progress=not args.quiet, device=check_device(args.device))
         result.write(folder)
     if not args.quiet:
         s = result.summary

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..warp_setup import check_device
 from ..outputs import refuse_overwrite
 from ..scene import load_scene
 from ..structure import load_structure
@@ -67,29 +68,6 @@ def register(subparsers) -> None:
     analyze.set_defaults(func=run_analyze)
 
 
-def _quiet_warp():
-    """warp with its start-up banner off: stdout carries only the JSON summary.
-
-    warp 1.19 prints the banner at ``log_level`` INFO; ``wp.config.quiet`` no longer exists there.
-    """
-    import warp as wp
-
-    wp.config.log_level = wp.LOG_WARNING
-    return wp
-
-
-def _check_device(name: str | None) -> str | None:
-    wp = _quiet_warp()
-    if name is None:
-        return None
-    try:
-        wp.get_device(name)
-    except Exception as error:  # warp raises RuntimeError or ValueError for an unknown device
-        raise InputError("--device", None, f"{name!r} is not an available warp device ({error})",
-                         "use cpu, or cuda:0 on a machine with a GPU") from error
-    return name
-
-
 def _check_output(path: Path, overwrite: bool) -> None:
     """Fail before the (long) generation rather than after it."""
     refuse_overwrite(path, overwrite, "structure file")
@@ -105,7 +83,7 @@ def run_structure(args) -> int:
         overrides["structure.box_m"] = list(overrides["structure.box_m"])
     scene = load_scene(args.scene, overrides=overrides)
     _check_output(args.out, args.overwrite)
-    device = _check_device(args.device)
+    device = check_device(args.device)
     start = time.perf_counter()
     structure = generate_dlca(scene.structure, device=device, progress=not args.quiet, source=str(args.scene))
     generated = time.perf_counter()
@@ -118,13 +96,12 @@ def run_structure(args) -> int:
 
 
 def _periodicity(path: Path, flag: bool | None) -> tuple[tuple[bool, bool, bool] | None, str]:
-    """The periodicity to analyse with (None: keep the file's) and where it came from."""
+    """The periodicity to analyse with (None: keep what load_structure read) and where it came from."""
     if flag is not None:
         return (flag,) * 3, "--periodic" if flag else "--no-periodic"
     with np.load(path, allow_pickle=False) as data:
-        if "periodic" in data.files:
-            return None, "file"
-    return (False, False, False), "assumed: the file has no 'periodic' array (pass --periodic to wrap the box)"
+        in_file = "periodic" in data.files
+    return None, "file" if in_file else "assumed: the file has no 'periodic' array (pass --periodic to wrap the box)"
 
 
 def run_analyze(args) -> int:

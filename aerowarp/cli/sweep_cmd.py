@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tomllib
 from pathlib import Path
 
-from ..errors import InputError
 from ..outputs import atomic_dir, refuse_overwrite
-from ..scene import load_scene
+from ..scene import load_scene, parse_set
 
 
 def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,20 +35,6 @@ def executor_from_args(args: argparse.Namespace):
     cache = None if args.no_cache else RunCache(args.cache or default_cache_folder())
     return Executor(backend=args.executor, scheduler=args.scheduler, workers=args.workers, cache=cache,
                     progress=not args.quiet)
-
-
-def parse_set(items: list[str] | None) -> dict:
-    """``--set section.key=VALUE`` overrides; VALUE is a TOML value (number, "string", [list], true)."""
-    overrides = {}
-    for item in items or []:
-        path, sep, text = item.partition("=")
-        if not sep or not path.strip():
-            raise InputError("--set", item, "is not section.key=VALUE", "write e.g. --set structure.particles=300")
-        try:
-            overrides[path.strip()] = tomllib.loads(f"value = {text.strip()}")["value"]
-        except tomllib.TOMLDecodeError:
-            overrides[path.strip()] = text.strip()
-    return overrides
 
 
 def add_scene_arguments(parser: argparse.ArgumentParser) -> None:

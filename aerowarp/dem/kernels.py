@@ -10,14 +10,13 @@ the sums are deterministic; on CUDA the summation order (and so the last bits) m
 
 from __future__ import annotations
 
-import warp as wp
+from ..warp_setup import wp
 
 from .laws import (PI, MODE_INTACT, MODE_SHEAR, MODE_TENSION, bond_failure_mode, contact_velocity, coulomb_shear_force,
                    linear_normal_force, local_damping, min_image, parallel_bond_bending_moment,
                    parallel_bond_normal_force, parallel_bond_shear_force, parallel_bond_stresses,
                    parallel_bond_twist_moment, rolling_resistance_moment, follow_contact_plane, follow_normal, yield_scale)
 
-wp.config.quiet = True
 
 f64 = wp.float64
 vec3d = wp.vec3d

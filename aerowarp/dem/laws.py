@@ -14,9 +14,8 @@ them, one kernel per law. Conventions (PFC3D manual, thesis §5.3.4 and §5.3.7)
 
 from __future__ import annotations
 
-import warp as wp
+from ..warp_setup import wp
 
-wp.config.quiet = True
 
 f64 = wp.float64
 vec3d = wp.vec3d

@@ -5,14 +5,13 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import warp as wp
+from ..warp_setup import wp
 
 from .kernels import BOND_CONTACT, BOND_NONE, BOND_PARALLEL, LawParams
 from .params import Material
 from .specimen import Specimen
 from .timestep import ball_stiffness, critical_steps, scale_masses
 
-wp.config.quiet = True
 
 _BOND_CODES = {"none": BOND_NONE, "parallel": BOND_PARALLEL, "contact": BOND_CONTACT}
 

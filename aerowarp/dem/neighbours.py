@@ -14,13 +14,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import warp as wp
+from ..warp_setup import wp
 
 from ..errors import InputError
 from .kernels import LawParams
 from .laws import min_image
 
-wp.config.quiet = True
 
 f64 = wp.float64
 vec3d = wp.vec3d

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-import warp as wp
+from ..warp_setup import wp
 
 from . import kernels as K
 from .model import Model
@@ -11,7 +11,6 @@ from .neighbours import VerletList
 from .state import State
 from .walls import Platens
 
-wp.config.quiet = True
 
 
 class Solver:

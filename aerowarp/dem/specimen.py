@@ -1,7 +1,8 @@
 """Structure -> bonded specimen: which pairs become bonds, where the platens start, the stress area.
 
 The DLCA structure is periodic in its box. The specimen keeps every particle at its wrapped position
-in [0, box) and bonds the pairs closer than ``bond_distance_factor*(R_A+R_B)``. A pair that touches
+in [0, box) and bonds the pairs closer than ``bond_distance_factor*(R_A+R_B)``, and every pair the
+structure lists in ``contacts`` (its DLCA merge contacts, loop-closing pairs, ...). A pair that touches
 only through a periodic boundary (its minimum-image vector differs from the direct one) is dropped
 along z always (the platens cut the specimen there) and along x, y unless the lateral sides are
 periodic. Platens start at min(z - r) and max(z + r); the stress area is box_x*box_y (as the YADE peer).
@@ -84,8 +85,13 @@ def build_specimen(structure: Structure, material: Material, lateral: str = "fre
     else:
         pairs, distance = pair_distances(positions, box, tuple(periodic), reach)
         close = distance < material.bond_distance_factor * (radii[pairs[:, 0]] + radii[pairs[:, 1]])
-        pairs, distance = pairs[close], distance[close]
+        pairs = pairs[close]
+        if structure.contacts is not None and len(structure.contacts):  # e.g. loop-closing pairs beyond the factor
+            pairs = np.unique(np.vstack([pairs, np.sort(np.asarray(structure.contacts, np.int64), axis=1)]), axis=0)
         direct = positions[pairs[:, 1]] - positions[pairs[:, 0]]
+        image = direct.copy()
+        image[:, periodic] -= box[periodic] * np.round(image[:, periodic] / box[periodic])
+        distance = np.linalg.norm(image, axis=1)
         crosses = np.abs(np.linalg.norm(direct, axis=1) - distance) > 1e-9 * distance
         wrapped_axis = np.abs(direct) > 0.5 * box           # the minimum image wraps along this axis
         crossing_z = crosses & wrapped_axis[:, 2]

@@ -5,12 +5,11 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import warp as wp
+from ..warp_setup import wp
 
 from .kernels import COUNTER_SLOTS, P_Z_BOTTOM, P_Z_TOP, PLATEN_SLOTS
 from .model import Model
 
-wp.config.quiet = True
 
 vec3d = wp.vec3d
 

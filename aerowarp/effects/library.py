@@ -21,7 +21,7 @@ import networkx as nx
 import numpy as np
 
 from ..config import param
-from ..structure.graph import close_dead_ends, contact_graph, dead_ends, prune_dead_ends, structure_contacts
+from ..structure.graph import close_dead_ends, contact_graph, dead_ends, structure_contacts
 from ..structure.structure import Structure
 from .base import Effect, condition, register_effect, set_material
 

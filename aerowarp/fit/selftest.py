@@ -191,7 +191,7 @@ def outside_regime(scene, executor, folder: Path) -> str | None:
     """The regime where the outside effect's signature, base parameters projected out, is largest (the 'right' regime)."""
     from .compare import load_targets
     from .diagnose import DEFAULT_BASE_PARAMETERS, DEFAULT_BASE_STEP, _get_path, orthonormal_basis, project_out
-    from .compare import comparable, predictions, run_scenes, scenes_for_targets
+    from .compare import predictions, run_scenes, scenes_for_targets
     from .residuals import Whitener
     case = Case(-1, None, 0.0, data_seed=999)
     targets = load_targets(write_dataset(folder / "outside_reference", case, scene, executor))

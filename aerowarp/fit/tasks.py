@@ -60,11 +60,8 @@ def simulate_run(payload: Mapping[str, Any]) -> dict[str, Any]:
     run's scalar results (``modulus_pa`` [Pa], ``stress_at_40_pa`` [Pa], ``stress_at_77_pa`` [Pa],
     ``strength_pa`` [Pa], ...); the curve is engineering strain [1] and stress [Pa], compression positive.
     """
-    import warp as wp
-
     from ..api import simulate
 
-    wp.config.quiet = True           # a worker process prints nothing per run
     scene = parse_scene(payload["scene"], payload["source"])
     result = simulate(scene, progress=False)
     curve = {name: np.asarray(result.curve[name], dtype=float).tolist() for name in CURVE_COLUMNS}

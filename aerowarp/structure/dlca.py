@@ -31,7 +31,7 @@ import math
 import sys
 
 import numpy as np
-import warp as wp
+from ..warp_setup import wp
 from scipy.spatial import cKDTree
 
 from ..config import replace, to_table
@@ -40,7 +40,6 @@ from . import dlca_kernels as K
 from .params import DLCAParams
 from .structure import Structure
 
-wp.config.quiet = True
 
 MAX_PLACEABLE_FRACTION = 0.45  # random sequential addition jams near 0.38 (monodisperse); polydisperse a bit higher
 TOUCH_TOLERANCE_MIN = 1.0e-6  # merge contacts are found with at least this gap tolerance [1 x smaller radius]

@@ -16,9 +16,8 @@ round, 3 done (moved, or absorbed by a mover this sweep).
 
 from __future__ import annotations
 
-import warp as wp
+from ..warp_setup import wp
 
-wp.config.quiet = True
 
 NOT_SELECTED = wp.constant(0)
 CANDIDATE = wp.constant(1)

@@ -5,7 +5,8 @@ File contract (``.npz``), see ``ARCHITECTURE.md``:
 ``contacts`` (M,2) int, ``cluster`` (N,) int, ``periodic`` (3,) bool, ``merge_history`` (K,2)
 (cluster size [1], radius of gyration [m] of each cluster formed by a DLCA merge) and ``metadata``
 (a JSON string with the generator's parameters and seed). Files written elsewhere (the YADE peer's
-packings, for example) need only the first three.
+packings, for example) need only the first three; a file without ``periodic`` is a free,
+non-periodic box.
 """
 
 from __future__ import annotations
@@ -95,7 +96,7 @@ def load_structure(path: Path) -> Structure:
             if contacts.size and (contacts.min() < 0 or contacts.max() >= n):
                 raise InputError(source, "contacts", "refers to particles that do not exist", f"indices must lie in 0..{n - 1}")
         cluster = np.asarray(data["cluster"], dtype=np.int64) if "cluster" in data else None
-        periodic = tuple(bool(p) for p in data["periodic"]) if "periodic" in data else (True, True, True)
+        periodic = tuple(bool(p) for p in data["periodic"]) if "periodic" in data else (False, False, False)
         metadata = json.loads(str(data["metadata"])) if "metadata" in data else {}
         history = np.asarray(data["merge_history"], np.float64).reshape(-1, 2) if "merge_history" in data else None
     return Structure(positions, radii, box, contacts, cluster, periodic, metadata, history)
