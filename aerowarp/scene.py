@@ -1,7 +1,8 @@
 """Scene files: one TOML file describes a whole virtual experiment.
 
 Sections: ``[structure]`` (the DLCA generator), and the sections the DEM and the protocols add
-(``[material]``, ``[protocol]``, ``[effects]``, ...). Every value is SI; every unknown key is an
+(``[material]``, ``[protocol]``, ``[effects]``, ...). ``base = "other.toml"`` inherits another
+scene's tables, so a preset states only what it changes. Every value is SI; every unknown key is an
 error that names the file and the field. ``--flag`` overrides from the CLI are dotted paths
 (``structure.particles``) applied to the raw table before validation, so they are checked the
 same way.
@@ -105,8 +106,21 @@ def parse_scene(raw: Mapping[str, Any], source: str) -> Scene:
     return Scene(source=source, name=name, raw=dict(raw), sections=sections)
 
 
-def load_scene(path: Path | str, overrides: Mapping[str, Any] | None = None) -> Scene:
-    """Read and validate a scene file, with optional dotted-path overrides."""
+def merge_tables(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict:
+    """``override`` laid over ``base``: tables merge key by key, any other value replaces."""
+    merged = copy.deepcopy(dict(base))
+    for key, value in override.items():
+        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
+            merged[key] = merge_tables(merged[key], value)
+        else:
+            merged[key] = copy.deepcopy(value)
+    return merged
+
+
+def read_scene_table(path: Path, _chain: tuple[Path, ...] = ()) -> dict:
+    """The raw TOML table of a scene file, with its ``base = "other.toml"`` (relative to the file)
+    resolved: the base's tables, with this file's values laid over them. ``name`` and
+    ``description`` are never inherited."""
     path = Path(path)
     source = str(path)
     if not path.is_file():
@@ -115,6 +129,23 @@ def load_scene(path: Path | str, overrides: Mapping[str, Any] | None = None) -> 
         raw = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as error:
         raise InputError(source, None, f"is not valid TOML ({error})", "fix the syntax at the line shown") from error
+    base = raw.pop("base", None)
+    if base is None:
+        return raw
+    if not isinstance(base, str):
+        raise InputError(source, "base", f"expected a file name, got {base!r}", 'write base = "thesis_compression.toml"')
+    base_path = (path.parent / base).resolve()
+    if base_path in _chain + (path.resolve(),):
+        raise InputError(source, "base", f"'{base}' leads back to this file", "remove the circular base")
+    inherited = read_scene_table(base_path, _chain + (path.resolve(),))
+    for key in ("name", "description"):
+        inherited.pop(key, None)
+    return merge_tables(inherited, raw)
+
+
+def load_scene(path: Path | str, overrides: Mapping[str, Any] | None = None) -> Scene:
+    """Read and validate a scene file (its ``base`` resolved), with optional dotted-path overrides."""
+    raw = read_scene_table(Path(path))
     if overrides:
-        raw = apply_overrides(raw, overrides, source)
-    return parse_scene(raw, source)
+        raw = apply_overrides(raw, overrides, str(path))
+    return parse_scene(raw, str(path))

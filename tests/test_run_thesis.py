@@ -24,9 +24,8 @@ def structure(small_scene):
 
 @pytest.fixture(scope="module")
 def result(small_scene, structure):
-    # Table 7's bonds need ~100 nm of stretch or ~3 rad of bending to fail (sigma_c/kn_bar = 104 nm),
-    # which a short run never reaches: weaken them 100x (bond_strength_scale) so that they break here.
-    return simulate(small_scene.with_overrides({"material.bond_strength_scale": 0.01}), structure)
+    # The scene's calibrated bond strength (1.85 MPa; Table 7's 190 MPa never breaks) breaks bonds here too.
+    return simulate(small_scene, structure)
 
 
 def test_reaches_77_percent_with_rising_stress(result):
@@ -56,7 +55,7 @@ def test_summary_has_the_contract_keys(result, small_scene):
             "temperature_c", "scene")
     assert all(k in result.summary for k in keys)
     assert result.summary["n"] == 300 and result.summary["strain_rate_per_s"] == 0.0035
-    assert result.summary["scene"]["material"]["bond_strength_scale"] == 0.01
+    assert result.summary["scene"]["material"]["bond_tensile_strength_pa"] == 1.85e6
 
 
 def test_same_seed_gives_the_same_curve(small_scene):

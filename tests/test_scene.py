@@ -52,3 +52,27 @@ def test_invalid_toml_is_an_input_error(tmp_path):
     path = write(tmp_path, "[structure\nparticles = 10\n")
     with pytest.raises(InputError):
         load_scene(path)
+
+
+def test_base_scene_is_inherited_and_overridden(tmp_path):
+    (tmp_path / "base.toml").write_text('name = "base"\n[structure]\nparticles = 10\nseed = 3\n')
+    path = write(tmp_path, 'base = "base.toml"\n[structure]\nparticles = 20\n')
+    scene = load_scene(path)
+    assert scene.structure.particles == 20 and scene.structure.seed == 3
+    assert scene.name == "scene"          # names are not inherited
+    assert "base" not in scene.raw
+
+
+def test_circular_base_is_refused(tmp_path):
+    (tmp_path / "a.toml").write_text('base = "b.toml"\n')
+    (tmp_path / "b.toml").write_text('base = "a.toml"\n')
+    with pytest.raises(InputError) as info:
+        load_scene(tmp_path / "a.toml")
+    assert info.value.field == "base"
+
+
+def test_presets_inherit_the_thesis_scene():
+    thesis = load_scene("scenes/thesis_compression.toml")
+    friction = load_scene("scenes/sensitivity_friction.toml")
+    assert friction.get("material") == thesis.get("material")
+    assert load_scene("scenes/sensitivity_kn.toml").get("material").ks_n_per_m == 140.0
