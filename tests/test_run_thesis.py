@@ -33,7 +33,7 @@ def test_reaches_77_percent_with_rising_stress(result):
     assert curve["strain"][-1] == pytest.approx(0.77, abs=2e-3)
     s = result.summary
     assert s["stress_at_77_pa"] > s["stress_at_40_pa"] > 0
-    assert np.isfinite(s["modulus_pa"])
+    assert np.isfinite(s["modulus_pa"]) and s["modulus_pa"] > 0
     assert np.all(np.isfinite(curve["stress_pa"]))
 
 
