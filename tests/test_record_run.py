@@ -86,9 +86,7 @@ def test_recording_changes_no_physics(scene_file, tmp_path):
     scene = load_scene(scene_file, {})
     plain = simulate(scene, recorders=[NullRecorder()])
     recorded = simulate(scene, recorders=[RerunRecorder(tmp_path / "r.rrd", every_steps=20)])
-    # frames add curve rows at their steps; at the steps both logged, every column is identical
-    common, ia, ib = np.intersect1d(plain.curve["step"], recorded.curve["step"], return_indices=True)
-    assert len(common) == len(plain.curve["step"])
+    assert list(plain.curve) == list(recorded.curve)
     for column in plain.curve:
-        np.testing.assert_array_equal(plain.curve[column][ia], recorded.curve[column][ib], err_msg=column)
+        np.testing.assert_array_equal(plain.curve[column], recorded.curve[column], err_msg=column)
     assert plain.events == recorded.events

@@ -9,7 +9,7 @@ import time
 from typing import Sequence
 
 import numpy as np
-import warp as wp
+from ..warp_setup import wp
 
 from ..dem.kernels import C_BROKEN, C_CONTACTS, P_F_BOTTOM, P_F_TOP, P_Z_BOTTOM, P_Z_TOP
 from ..dem.laws import MODE_NAMES
@@ -217,10 +217,12 @@ def run_protocol(solver: Solver, protocol: StrainPath, recorders: Sequence[Recor
             for recorder in recorders:
                 recorder.events(step, strain, breaks, detachments)
         wanted = [r for r in recorders if r.wants_frame(step, strain)]
-        if step % log_every == 0 or protocol.turned or done or wanted:
+        log_now = step % log_every == 0 or protocol.turned or done
+        if log_now or wanted:  # a frame reads the same row, but never adds one to curve.csv
             row = logger.row(step)
             _check_stable(row, source, model)
-            logger.log(row)
+            if log_now:
+                logger.log(row)
             if wanted:
                 frame = make_frame(solver, tracker, row)
                 for recorder in wanted:
