@@ -5,7 +5,7 @@ import pytest
 
 from aerowarp.fit.diagnose import Candidate, bounded_coefficient, drop_p_value, linear_diagnosis, orthonormal_basis, project_out
 from aerowarp.fit.regimes import densification_onset, detect_regimes
-from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations
+from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
 
 X = np.linspace(0.0, 0.8, 120)
 LABELS = np.where(X < 0.04, "elastic", np.where(X < 0.6, "plateau", "densification"))
@@ -77,7 +77,10 @@ def test_near_collinear_candidates_form_an_ambiguity_group_with_a_separating_tes
 
 def test_a_residual_no_candidate_explains_is_reported_unexplained_in_its_regime():
     rng = np.random.default_rng(6)
-    bump = np.where((X > 0.1) & (X < 0.25), -6 * np.sin((X - 0.1) / 0.15 * np.pi), 0.0)
+    # A bump no candidate has. It must stand out in a fixed segment shape (level or Legendre slope,
+    # curvature, cubic of the plateau) after the best candidate ("hump", which absorbs part of it) is
+    # fitted, Bonferroni over all segments: about 20 noise units (sigma = 1) make that certain.
+    bump = np.where((X > 0.1) & (X < 0.25), -20 * np.sin((X - 0.1) / 0.15 * np.pi), 0.0)
     report = linear_diagnosis(blocks(), [noise(rng) + bump, noise(rng) + bump], BASE, CANDIDATES)
     assert report["verdict"]["kind"] == "unexplained"
     assert report["verdict"]["regime"] == "plateau"
@@ -103,3 +106,41 @@ def test_regimes_of_a_cyclic_and_a_brittle_curve():
     assert "unloading" in regimes.names() and (regimes.labels[100:120] == "unloading").all()
     brittle = np.linspace(0, 0.1, 100)
     assert "softening" in detect_regimes(brittle, np.where(brittle < 0.05, 450e6 * brittle, 22.5e6 * (1 - 10 * (brittle - 0.05)))).names()
+
+
+def _specimens(rng, count, scale=3.0):
+    """Specimen-to-specimen deviations 3x the working sigma, half of their variance one level shift of the curve."""
+    return [[scale * (0.7 * noise(rng) + 0.7 * rng.normal()) for _ in range(2)] for _ in range(count)]
+
+
+def _estimated_noise_case(rng, amplitude=0.0, truth=None):
+    data, model = _specimens(rng, 5), _specimens(rng, 4)
+    mean = lambda group, i: np.mean([s[i] for s in group], axis=0)
+    signal = [amplitude * truth.signature[i] if truth else 0.0 * X for i in range(2)]
+    residual = [mean(data, i) - mean(model, i) + signal[i] for i in range(2)]
+    stacked = lambda group: np.vstack([np.concatenate([s[0] - mean(group, 0), s[1] - mean(group, 1)]) for s in group])
+    terms = [mean_deviation_term(stacked(data), "data"), mean_deviation_term(stacked(model), "model seeds")]
+    return residual, terms
+
+
+def test_noise_measured_from_replicates_and_model_seeds_controls_false_positives():
+    """The working covariance is 3x too optimistic and misses the level shifts: taking it as known floods the
+    verdicts with false effects, while the variance measured from 5 replicates and 4 model seeds (t-tests with
+    Welch-Satterthwaite dof, Bonferroni) keeps them near alpha."""
+    rng = np.random.default_rng(7)
+    measured, trusted = [], []
+    for _ in range(100):
+        residual, terms = _estimated_noise_case(rng)
+        measured.append(linear_diagnosis(blocks(), residual, BASE, CANDIDATES, variance_terms=terms)["verdict"]["kind"] != "none")
+        trusted.append(linear_diagnosis(blocks(), residual, BASE, CANDIDATES)["verdict"]["kind"] != "none")
+    assert np.mean(measured) <= 0.06
+    assert np.mean(trusted) >= 0.3
+
+
+def test_strong_hidden_signature_is_named_with_measured_noise():
+    rng = np.random.default_rng(8)
+    hits = 0
+    for _ in range(20):
+        residual, terms = _estimated_noise_case(rng, 12.0, CANDIDATES[1])
+        hits += CANDIDATES[1].name in linear_diagnosis(blocks(), residual, BASE, CANDIDATES, variance_terms=terms)["verdict"].get("ambiguity_group", [])
+    assert hits >= 16

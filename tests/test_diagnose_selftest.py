@@ -13,6 +13,7 @@ from aerowarp.fit.selftest import run_selftest, summarize
 @pytest.mark.slow
 def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
     out = run_selftest(n_per_effect=1, n_null=1, outside=0, effects=["densification_stiffening"], backend="serial",
+                       model_seeds=2, replicates=3,
                        cache_folder=tmp_path / "cache", folder=tmp_path / "cases", progress=False)
     cases = out["cases"]
     assert [c["hidden"] for c in cases] == ["densification_stiffening", None]
@@ -21,5 +22,6 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
         if "error_after" in case:
             assert case["error_after"] <= case["error_before"]
     assert (tmp_path / "cases" / "case_00" / "dataset.toml").is_file()
+    assert all(c["hidden"] is None or "best_candidate_correct" in c for c in cases)
     summary = summarize(cases)
     assert set(summary) >= {"top1_accuracy", "median_error_drop", "false_positive_rate", "outside"}

@@ -18,6 +18,7 @@ def register(subparsers) -> None:
     parser.add_argument("effect", help="effect name (see docs/effects.md or 'aerowarp diagnose')")
     parser.add_argument("--retune", default="", metavar="PATH,PATH", help="base parameters to re-tune after the fit, e.g. material.kn_n_per_m")
     parser.add_argument("--start", type=float, default=None, help="first guess of the strength (e.g. the diagnosis's expected strength)")
+    parser.add_argument("--model-seeds", type=int, default=1, metavar="K", help="the model is the mean over K structure seeds (default 1)")
     parser.set_defaults(func=run)
 
 
@@ -27,11 +28,14 @@ def run(args) -> int:
     from ..outputs import refuse_overwrite
     if args.out.suffix != ".toml":
         raise InputError(str(args.out), None, "the new scene must be a .toml file", "give --out NEW_SCENE.toml")
+    if args.model_seeds < 1:
+        raise InputError("--model-seeds", None, f"must be at least 1, got {args.model_seeds}", "give a positive number")
     refuse_overwrite(args.out, args.overwrite, "new scene")
     scene, targets = load_inputs(args)
     retune = [p.strip() for p in args.retune.split(",") if p.strip()]
     with executor_from_args(args) as executor:
-        outcome = add_effect(scene, args.effect, targets, executor, retune=retune, start=args.start)
+        outcome = add_effect(scene, args.effect, targets, executor, retune=retune, start=args.start,
+                             model_seeds=args.model_seeds)
     header = (f"# Written by 'aerowarp add-effect {args.effect}' against {args.data}\n"
               f"# {outcome.strength_parameter} = {outcome.strength:.6g}; error fell from {outcome.before.error():.4f} "
               f"to {outcome.after.error():.4f}\n")

@@ -20,17 +20,23 @@ def register(subparsers) -> None:
                         help="base parameters a re-tuning may move (default: material.bond_stiffness_scale,"
                              "material.bond_strength_scale,material.kn_n_per_m)")
     parser.add_argument("--alpha", type=float, default=0.01, help="family-wise significance level [1] (default 0.01)")
+    parser.add_argument("--model-seeds", type=int, default=4, metavar="K",
+                        help="structure seeds of the model (default 4): their scatter is measured and enters the noise; 1 assumes "
+                             "the model scatters like one more specimen")
     parser.set_defaults(func=run)
 
 
 def run(args) -> int:
     from ..fit.compare import _json_default
     from ..fit.diagnose import DEFAULT_BASE_PARAMETERS, diagnose, format_report
+    from ..errors import InputError
+    if args.model_seeds < 1:
+        raise InputError("--model-seeds", None, f"must be at least 1, got {args.model_seeds}", "give 4 (or 1 to assume the model's scatter)")
     scene, targets = load_inputs(args)
     candidates = [c.strip() for c in args.candidates.split(",")] if args.candidates else None
     base = [b.strip() for b in args.base.split(",")] if args.base else DEFAULT_BASE_PARAMETERS
     with atomic_dir(args.out, args.overwrite) as tmp, executor_from_args(args) as executor:
-        report = diagnose(scene, targets, candidates, base, executor, alpha=args.alpha)
+        report = diagnose(scene, targets, candidates, base, executor, alpha=args.alpha, model_seeds=args.model_seeds)
         text = format_report(report)
         (tmp / "diagnosis.json").write_text(json.dumps(report, indent=2, default=_json_default) + "\n")
         (tmp / "diagnosis.txt").write_text(text + "\n")

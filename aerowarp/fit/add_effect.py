@@ -77,16 +77,18 @@ def _parabola_vertex(xs, ys) -> float | None:
     return None if a <= 0 else -b / (2 * a)
 
 
-def add_effect(scene, effect_name: str, targets, executor=None, retune: Sequence[str] = (), start: float | None = None) -> AddEffectOutcome:
+def add_effect(scene, effect_name: str, targets, executor=None, retune: Sequence[str] = (), start: float | None = None,
+               model_seeds: int = 1) -> AddEffectOutcome:
     """Fit ``effect_name``'s strength (and re-tune ``retune`` base parameters) to ``targets``; see the module docstring.
 
-    ``start``: a first guess of the strength (e.g. the diagnosis's expected strength), scanned first.
+    ``start``: a first guess of the strength (e.g. the diagnosis's expected strength), scanned first;
+    ``model_seeds`` [1]: the model is the mean over this many structure seeds (as in the diagnosis).
     """
     from ..effects.base import get_effect
     effect = get_effect(effect_name, "add-effect")
     lo, hi = effect.strength_bounds
     key = f"effects.{effect.name}.{effect.strength}"
-    before = compare(scene, targets, executor)
+    before = compare(scene, targets, executor, model_seeds=model_seeds)
     evaluations = []
     cache: dict[float, tuple[float, Comparison]] = {}
 
@@ -95,7 +97,7 @@ def add_effect(scene, effect_name: str, targets, executor=None, retune: Sequence
         if extra is None and strength in cache:
             return cache[strength]
         changes = {key: strength} | dict(extra or {})
-        result = compare(scene, targets, executor, overrides=changes)
+        result = compare(scene, targets, executor, overrides=changes, model_seeds=model_seeds)
         value = chi2(result)
         evaluations.append({"strength": strength, **{k: float(v) for k, v in (extra or {}).items()}, "chi2": value,
                             "error": result.error()})
@@ -123,12 +125,14 @@ def add_effect(scene, effect_name: str, targets, executor=None, retune: Sequence
         after_chi2, after = evaluate(strength)
     base_changes = {}
     if retune:
-        base_changes, after, after_chi2 = _retune(scene, targets, executor, {key: strength}, after, after_chi2, retune, evaluations)
+        base_changes, after, after_chi2 = _retune(scene, targets, executor, {key: strength}, after, after_chi2, retune, evaluations,
+                                                   model_seeds)
     new_scene = scene.with_overrides({key: strength} | base_changes) if strength != effect.null else scene.with_overrides(base_changes)
     return AddEffectOutcome(effect.name, effect.strength, strength, base_changes, before, after, evaluations, new_scene)
 
 
-def _retune(scene, targets, executor, fixed: dict, current: Comparison, current_chi2: float, names: Sequence[str], evaluations):
+def _retune(scene, targets, executor, fixed: dict, current: Comparison, current_chi2: float, names: Sequence[str], evaluations,
+            model_seeds: int = 1):
     """One Gauss-Newton step on the base parameters ``names`` at the fitted effect; kept if chi^2 falls."""
     whiten = Whitener(current.blocks)
     z = whiten(current.residuals)
@@ -136,14 +140,14 @@ def _retune(scene, targets, executor, fixed: dict, current: Comparison, current_
     columns = []
     for p in names:
         step = values[p] * DEFAULT_BASE_STEP
-        moved = compare(scene, targets, executor, overrides=fixed | {p: values[p] + step})
+        moved = compare(scene, targets, executor, overrides=fixed | {p: values[p] + step}, model_seeds=model_seeds)
         if len(moved.blocks) != len(current.blocks):
             raise InputError("add-effect", p, "changes which observables the simulation produces", "re-tune other parameters")
         columns.append([(q - c) / step for q, c in zip(moved.predicted, current.predicted)])
     jacobian = whiten.matrix(columns)
     delta = np.linalg.lstsq(jacobian, z, rcond=None)[0]
     proposal = {p: float(max(values[p] + d, 0.2 * values[p])) for p, d in zip(names, delta)}
-    trial = compare(scene, targets, executor, overrides=fixed | proposal)
+    trial = compare(scene, targets, executor, overrides=fixed | proposal, model_seeds=model_seeds)
     trial_chi2 = chi2(trial)
     evaluations.append({"retune": proposal, "chi2": trial_chi2, "error": trial.error()})
     if trial_chi2 < current_chi2:

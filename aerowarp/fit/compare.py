@@ -241,15 +241,26 @@ def load_targets(dataset_path, noise: NoiseModel = NoiseModel(), tests: list[str
     return targets
 
 
+def model_seeds_of(scene: Scene, count: int) -> list[int]:
+    """The structure seeds [1] of the model's ``count`` specimens: the scene's own seed, then the next ones."""
+    return [int(scene.structure.seed) + j for j in range(max(int(count), 1))]
+
+
 def compare(scene: Scene, targets: Sequence[Target], executor: Executor | None = None,
-            overrides: Mapping[str, Any] | None = None) -> Comparison:
-    """Simulate every target at its conditions and line the predictions up with the measured blocks."""
+            overrides: Mapping[str, Any] | None = None, model_seeds: int = 1) -> Comparison:
+    """Simulate every target at its conditions and line the predictions up with the measured blocks.
+
+    ``model_seeds`` [1]: the model is the mean of this many structure realisations (seeds
+    :func:`model_seeds_of`; common random numbers: the same seeds for every scene compared)."""
     sims = simulated_targets(list(targets))
-    records = run_scenes(scenes_for_targets(scene, sims, overrides), executor, desc="compare",
-                         labels=[t.test_id for t in sims])
+    seeds = model_seeds_of(scene, model_seeds)
+    scenes = [s for seed in seeds for s in scenes_for_targets(scene, sims, dict(overrides or {}) | {"structure.seed": seed})]
+    records = run_scenes(scenes, executor, desc="compare", labels=[f"{t.test_id} seed {seed}" for seed in seeds for t in sims])
+    per_seed = [predictions(sims, records[j * len(sims):(j + 1) * len(sims)]) for j in range(len(seeds))]
+    mean = [np.mean([p[b] for p in per_seed], axis=0) for b in range(len(per_seed[0]))]
     blocks = [b for t in sims for b in t.blocks]
-    blocks, predicted, missing = comparable(blocks, predictions(sims, records))
-    return Comparison(scene, list(targets), blocks, predicted, records, missing, skipped_tests(list(targets)))
+    blocks, predicted, missing = comparable(blocks, mean)
+    return Comparison(scene, list(targets), blocks, predicted, records[:len(sims)], missing, skipped_tests(list(targets)))
 
 
 # --- output ---------------------------------------------------------------------------------------

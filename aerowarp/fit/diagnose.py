@@ -2,23 +2,31 @@
 
 Method (linear, with common random numbers):
 
-1. residual r = measured - model for every compared block (curves and features), whitened with the
-   noise covariance (replicate spread, or a stated noise level, and an exponential correlation along
-   the curve): z = L^-1 r, so that pure noise is N(0, I);
-2. base-parameter sensitivities J_b (finite differences of the model in each base parameter, on the
-   same structure seed) and each candidate's signature s_k (the change of the model when the effect
-   moves from null to its probe strength, same seed), all whitened;
+1. the model is the mean over K structure seeds (``model_seeds``); the residual r = measured mean -
+   model mean of every compared block (curves and features) is whitened with a *working* covariance
+   (the blocks' sigma, correlation length and level-shift share): z = L^-1 r. The working covariance
+   only chooses the test directions; the noise itself is *measured*;
+2. base-parameter sensitivities J_b (finite differences of the model in each base parameter) and each
+   candidate's signature s_k (the change of the model when the effect moves from null to its probe
+   strength), both on the same K seeds and averaged, whitened;
 3. what re-tuning the base parameters could absorb is projected out: P = I - Q Q^T with Q an
    orthonormal basis of span(J_b);
-4. each candidate's best coefficient a_k = (P s_k . P z)/|P s_k|^2, constrained to the effect's physical
-   bounds (the null sits at a bound for every built-in effect, so the test is one-sided), and its
-   expected chi^2 drop D_k = 2 a_k (P s_k . P z) - a_k^2 |P s_k|^2; under "no missing effect" D_k follows
-   a (half-)chi^2 law with one degree of freedom, whence its p-value (Bonferroni over the candidates);
-5. candidates whose drops differ by less than ``ambiguity_chi2`` form an ambiguity group; the extra
-   test that separates two of them is a test design in which one shows and the other does not;
-6. verdict: the best significant candidate when it explains at least half of the excess misfit, else
-   "unexplained residual in regime X" (X: the regime with the largest excess chi^2 after re-tuning), else
-   "no significant missing effect" when the misfit after re-tuning is consistent with the noise.
+4. each candidate is tested along its own projected signature u = P s_k: t = u . z / sqrt(Var(u . z)),
+   where Var(u . z) is the sum over the independent noise sources actually observed (each test's
+   replicate deviations, n - 1 dof; the K model seeds' deviations, K - 1 dof; stated noise, known),
+   with the Welch-Satterthwaite effective dof; the p-value is one-sided where the null is a bound
+   (every built-in effect), Bonferroni over the candidates. Its best coefficient a_k is clipped to the
+   physical bounds, and its "t^2 drop" is the chi^2 it removes in units of the measured noise;
+5. candidates whose drops differ by less than ``ambiguity_chi2`` and whose projected signatures point
+   the same way form an ambiguity group; the extra test that separates two of them is a test design
+   in which one shows and the other does not;
+6. residual segments: in each (test, regime) segment the level and the Legendre slope, curvature and
+   cubic of what the fit leaves (fixed directions, the fitted columns projected out) are t-tested the
+   same way, Bonferroni over all segments;
+7. verdict: the best candidate when it is significant and no segment stays significant after it is
+   added; "unexplained residual in regime X" when a segment (X its regime) stays significant after the
+   best candidate, or is significant after the base re-tune while no candidate is; else "no significant
+   missing effect". The family-wise false-positive rate is at most 2 alpha (candidates, then segments).
 """
 
 from __future__ import annotations
@@ -30,11 +38,13 @@ from typing import Sequence
 import numpy as np
 from scipy import stats
 
-from .residuals import Block, Whitener
+from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite
 
 DEFAULT_ALPHA = 0.01
 DEFAULT_AMBIGUITY_CHI2 = 4.0
 DEFAULT_EXPLAINED_FRACTION = 0.5
+SEGMENT_DEGREE = 3
+"""Highest Legendre degree of the residual shapes tested in each (test, regime) segment."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -135,16 +145,82 @@ def _stack(per_block: Sequence[np.ndarray]) -> np.ndarray:
     return np.concatenate([np.asarray(v, float) for v in per_block]) if per_block else np.zeros(0)
 
 
+class NoiseEstimate:
+    """The variance of a linear statistic u . z of the whitened residual z, from the noise terms actually observed.
+
+    Each :class:`~aerowarp.fit.residuals.VarianceTerm` (replicate deviations of a test, the model's own
+    structure seeds, a stated covariance) is whitened once; Var(u . z) = sum_t |R_t u|^2, with the
+    Welch-Satterthwaite effective degrees of freedom. Without terms the working covariance is taken as
+    the truth (Var = |u|^2, infinite dof): the linear-model case of ``tests/test_diagnose.py``.
+    """
+
+    def __init__(self, whiten: Whitener, blocks: Sequence[Block], terms: Sequence[VarianceTerm] | None):
+        self.terms = list(terms or [])
+        self.rows = [np.vstack([whiten(_split(row, blocks)) for row in term.rows]) for term in self.terms]
+        self.dofs = np.array([term.dof for term in self.terms], float)
+
+    def variance(self, u: np.ndarray) -> tuple[float, float]:
+        """(Var(u . z), effective dof)."""
+        if not self.terms:
+            return float(u @ u), math.inf
+        return satterthwaite(np.array([float(np.sum((rows @ u) ** 2)) for rows in self.rows]), self.dofs)
+
+    def t_test(self, u: np.ndarray, z: np.ndarray, sided: int = 0) -> dict:
+        """t = u . z / sqrt(Var(u . z)) and its p-value: two-sided (``sided`` 0), or one-sided towards +1 / -1."""
+        variance, dof = self.variance(u)
+        if variance <= 1e-300:
+            return {"t": 0.0, "dof": dof, "p": 1.0}
+        t = float(u @ z) / math.sqrt(variance)
+        law = stats.norm if not math.isfinite(dof) else stats.t(max(dof, 1.0))
+        p = float(2.0 * law.sf(abs(t))) if sided == 0 else float(law.sf(sided * t))
+        return {"t": t, "dof": dof, "p": p}
+
+
+def residual_segments(blocks: Sequence[Block], whiten: Whitener, basis: np.ndarray, z: np.ndarray,
+                      noise: NoiseEstimate) -> list[dict]:
+    """Two-sided t-tests of what ``basis`` (re-tuned base parameters, a fitted candidate) leaves in each
+    (test, regime) segment: its level and, on a curve of 8+ points, its Legendre slope, curvature and cubic
+    along the segment's strain, each a fixed direction
+    (the generalised least-squares contrast of that shape) with the part ``basis`` absorbs projected out."""
+    sizes = [b.n for b in blocks]
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    out = []
+    for k, block in enumerate(blocks):
+        for label in np.unique(block.labels):
+            mask = block.labels == label
+            shapes = [("level", mask.astype(float))]
+            if block.kind == "curve" and mask.sum() >= 8 and np.ptp(block.strain[mask]) > 0:
+                lo, hi = float(block.strain[mask].min()), float(block.strain[mask].max())
+                unit = 2.0 * (block.strain - lo) / (hi - lo) - 1.0
+                for degree, name in ((1, "slope"), (2, "curvature"), (3, "cubic"))[:SEGMENT_DEGREE]:
+                    shapes.append((name, np.where(mask, np.polynomial.legendre.legval(unit, [0.0] * degree + [1.0]), 0.0)))
+            for shape, vector in shapes:
+                per_block = [np.zeros(n) for n in sizes]
+                per_block[k] = vector
+                raw_u = whiten(per_block)
+                u = project_out(basis, raw_u)
+                if float(u @ u) < 1e-6 * float(raw_u @ raw_u):
+                    continue   # the base parameters absorb this shape entirely
+                out.append({"test": block.test_id, "quantity": block.quantity, "regime": str(label), "shape": shape,
+                            "points": int(mask.sum()), **noise.t_test(u, z)})
+    m = max(len(out), 1)
+    for row in out:
+        row["p_corrected"] = min(1.0, row["p"] * m)
+    return sorted(out, key=lambda row: row["p"])
+
+
 def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], base_columns: dict[str, list[np.ndarray]],
                      candidates: Sequence[Candidate], alpha: float = DEFAULT_ALPHA,
                      ambiguity_chi2: float = DEFAULT_AMBIGUITY_CHI2, explained_fraction: float = DEFAULT_EXPLAINED_FRACTION,
-                     designs_present: Sequence[str] = ()) -> dict:
+                     designs_present: Sequence[str] = (), variance_terms: Sequence[VarianceTerm] | None = None) -> dict:
     """The diagnosis report (JSON-ready) from residuals, base sensitivities and candidate signatures.
 
     ``residual``: measured - model per block (raw units); ``base_columns``: {base parameter: per-block
-    change of the model per unit step}; ``candidates``: signatures. See the module docstring.
+    change of the model per unit step}; ``candidates``: signatures; ``variance_terms``: the observed noise
+    sources (replicates, model seeds), None to trust the blocks' working covariance. See the module docstring.
     """
     whiten = Whitener(list(blocks))
+    noise = NoiseEstimate(whiten, blocks, variance_terms)
     z = whiten(residual)
     n_points = z.size
     base_names = list(base_columns)
@@ -155,7 +231,8 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     total_chi2 = float(z @ z)
     after_base = float(pz @ pz)
     dof = max(n_points - rank, 1)
-    p_misfit = float(stats.chi2.sf(after_base, dof))
+    segments_base = residual_segments(blocks, whiten, basis, z, noise)
+    p_misfit = segments_base[0]["p_corrected"] if segments_base else 1.0
 
     # The residual after re-tuning the base parameters alone, back in raw units, for "where it fails".
     raw_r = _stack(residual)
@@ -170,8 +247,12 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     for cand in candidates:
         s = whiten(cand.signature)
         ps = project_out(basis, s)
-        a, drop = bounded_coefficient(ps, pz, cand.bounds)
-        p = drop_p_value(drop, cand.bounds)
+        a, working_drop = bounded_coefficient(ps, pz, cand.bounds)
+        sided = 1 if cand.bounds[0] == 0.0 else (-1 if cand.bounds[1] == 0.0 else 0)
+        test = noise.t_test(ps, z, sided)
+        variance, _ = noise.variance(ps)
+        drop = working_drop * float(ps @ ps) / variance if variance > 0 else 0.0
+        p = test["p"] if drop > 0 else 1.0
         # joint least squares of base parameters and the candidate, at the bounded coefficient
         s_raw = _stack(cand.signature)
         delta = np.linalg.lstsq(jb, z - a * s, rcond=None)[0] if base_names else np.zeros(0)
@@ -184,26 +265,35 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
                              if e["relative_rms"] < 0.8 * errors_retuned["tests"][name]["relative_rms"])
         rows.append({
             "effect": cand.name, "meaning": cand.meaning,
-            "chi2_drop": drop, "p_value": p, "p_value_corrected": min(1.0, p * k),
+            "chi2_drop": drop, "t": test["t"], "dof": test["dof"], "p_value": p, "p_value_corrected": min(1.0, p * k),
             "significant": bool(p * k < alpha and drop > 0),
             "coefficient": a, "signature_norm": float(math.sqrt(s @ s)),
+            "signature_noise_units": float(math.sqrt(float(ps @ ps) ** 2 / variance)) if variance > 0 else 0.0,
             "absorbed_by_base_fraction": float(absorbed),
             "expected_error_before": overall_error(blocks, residual),
             "expected_error_after": overall_error(blocks, _split(fitted_raw, blocks)),
             "fixes_regimes": fixes_regimes, "fixes_tests": fixes_tests,
             "error_after_by_regime": {name: e["relative_rms"] for name, e in errors_after["regimes"].items()},
             "error_after_by_test": {name: e["relative_rms"] for name, e in errors_after["tests"].items()},
-            "shows_in": list(cand.shows_in), "_ps": ps,
+            "shows_in": list(cand.shows_in), "_ps": ps, "_s": s,
         })
     rows.sort(key=lambda row: -row["chi2_drop"])
     groups = ambiguity_groups(rows, ambiguity_chi2, designs_present)
+    segments_after = None
+    if rows and rows[0]["significant"]:
+        best_basis = orthonormal_basis(np.column_stack([jb, rows[0]["_s"]]))
+        segments_after = residual_segments(blocks, whiten, best_basis, z, noise)
     for row in rows:
         row.pop("_ps")
-    verdict = decide(rows, groups, after_base, dof, p_misfit, errors_retuned, alpha, explained_fraction)
+        row.pop("_s")
+    verdict = decide(rows, groups, after_base, dof, segments_base, segments_after, alpha)
     return {
         "points": n_points, "base_parameters": base_names, "base_rank": rank,
         "chi2": total_chi2, "chi2_after_base_retune": after_base, "dof_after_base_retune": dof,
         "p_misfit_after_base_retune": p_misfit,
+        "noise_terms": [{"source": t.source, "dof": t.dof} for t in noise.terms] or ["working covariance taken as known"],
+        "residual_segments_after_base_retune": segments_base[:10],
+        "residual_segments_after_best_candidate": (segments_after or [])[:10],
         "base_retune_step": dict(zip(base_names, map(float, delta_base))),
         "errors": errors_now, "errors_after_base_retune": errors_retuned,
         "candidates": rows, "ambiguity_groups": groups, "verdict": verdict,
@@ -248,33 +338,30 @@ def _cosine(a: np.ndarray, b: np.ndarray) -> float:
     return float(a @ b / (na * nb)) if na > 0 and nb > 0 else 0.0
 
 
-def worst_regime(errors: dict) -> str | None:
-    """The regime with the largest excess chi^2 (sum of (r/sigma)^2 - 1) that is positive, else None."""
-    regimes = [(e["excess_chi2"], name) for name, e in errors["regimes"].items() if e["excess_chi2"] > 0]
-    return max(regimes)[1] if regimes else None
+def _where(segment: dict) -> str:
+    return f"{segment['regime']} ({segment['test']}, {segment['shape']}, t = {segment['t']:.1f})"
 
 
-def decide(rows, groups, after_base, dof, p_misfit, errors_retuned, alpha, explained_fraction) -> dict:
+def decide(rows, groups, after_base, dof, segments_base, segments_after, alpha) -> dict:
     """The verdict (see the module docstring, step 6)."""
     best = rows[0] if rows else None
-    excess = max(after_base - dof, 0.0)
-    regime = worst_regime(errors_retuned)
     if best is not None and best["significant"]:
-        explained = best["chi2_drop"] / excess if excess > 0 else 1.0
-        p_left = float(stats.chi2.sf(max(after_base - best["chi2_drop"], 0.0), max(dof - 1, 1)))
+        left = segments_after[0] if segments_after else None
         group = next((g["effects"] for g in groups if best["effect"] in g["effects"]), [best["effect"]])
-        if explained >= explained_fraction or p_left >= alpha:
-            text = f"missing effect: {best['effect']}"
-            if len(group) > 1:
-                text += f" (ambiguous with {', '.join(e for e in group if e != best['effect'])}: see the separating tests)"
-            return {"kind": "effect", "effect": best["effect"], "ambiguity_group": group, "text": text,
-                    "explained_fraction": min(explained, 1.0), "p_residual_after": p_left}
-        return {"kind": "unexplained", "regime": regime, "effect": None, "partial_candidate": best["effect"],
-                "explained_fraction": explained, "p_residual_after": p_left,
-                "text": f"unexplained residual in regime {regime} (the best candidate, {best['effect']}, explains only {explained:.0%} of it)"}
-    if p_misfit < alpha:
-        return {"kind": "unexplained", "regime": regime, "effect": None, "partial_candidate": None,
-                "text": f"unexplained residual in regime {regime}: no candidate explains it"}
+        if left is not None and left["p_corrected"] < alpha:
+            return {"kind": "unexplained", "regime": left["regime"], "test": left["test"], "effect": None,
+                    "partial_candidate": best["effect"], "ambiguity_group": group, "p_residual_after": left["p_corrected"],
+                    "text": f"unexplained residual in regime {_where(left)}: it stays significant after the best candidate, "
+                            f"{best['effect']}, is added"}
+        text = f"missing effect: {best['effect']}"
+        if len(group) > 1:
+            text += f" (ambiguous with {', '.join(e for e in group if e != best['effect'])}: see the separating tests)"
+        return {"kind": "effect", "effect": best["effect"], "regime": None, "ambiguity_group": group, "text": text,
+                "p_residual_after": left["p_corrected"] if left else 1.0}
+    worst = segments_base[0] if segments_base else None
+    if worst is not None and worst["p_corrected"] < alpha:
+        return {"kind": "unexplained", "regime": worst["regime"], "test": worst["test"], "effect": None, "partial_candidate": None,
+                "text": f"unexplained residual in regime {_where(worst)}: no candidate explains it"}
     return {"kind": "none", "effect": None, "regime": None, "text": "no significant missing effect"}
 
 
@@ -321,13 +408,61 @@ def coefficient_bounds(effect) -> tuple[float, float]:
     return (min(a, b), max(a, b))
 
 
+DEFAULT_MODEL_SEEDS = 4
+"""Structure realisations of the model [1]: their scatter is measured, not assumed (>= 2 to estimate it)."""
+
+
+def noise_terms(blocks: Sequence[Block], model_per_seed: Sequence[list[np.ndarray]] | None) -> list[VarianceTerm]:
+    """The independent noise sources of (measured mean - model mean), as stacked raw-unit rows:
+
+    - per block with replicate curves: the replicates' deviations (covariance of their mean, n - 1 dof);
+    - per block without: its stated noise or a feature's standard deviation (``data_sigma``, ``data_dof``);
+    - the model: its K structure seeds' deviations from their mean (K - 1 dof), or, with one seed, one
+      more specimen like the data's.
+    """
+    sizes = [b.n for b in blocks]
+    offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+    total = int(offsets[-1])
+    terms, specimen_terms = [], []
+    for k, block in enumerate(blocks):
+        rows = None
+        if block.replicate_deviations is not None and np.shape(block.replicate_deviations)[0] >= 2:
+            dev = np.asarray(block.replicate_deviations, float)
+            n, dof = dev.shape[0], float(dev.shape[0] - 1)
+            rows = dev / math.sqrt(n * (n - 1))
+            specimen = dev / math.sqrt(n - 1)
+            source = f"{block.test_id}.{block.quantity}: {n} replicates"
+        elif block.data_sigma is not None:
+            sigma = np.asarray(block.data_sigma, float)
+            cov = dataclasses.replace(block, sigma=sigma).covariance()
+            rows = np.linalg.cholesky(cov + 1e-12 * np.mean(np.diag(cov)) * np.eye(block.n)).T
+            dof, specimen = float(block.data_dof), rows
+            source = f"{block.test_id}.{block.quantity}: {block.noise_source}"
+        if rows is None:
+            continue
+        full = np.zeros((rows.shape[0], total))
+        full[:, offsets[k]:offsets[k + 1]] = rows
+        terms.append(VarianceTerm(full, dof, source))
+        spec = np.zeros((specimen.shape[0], total))
+        spec[:, offsets[k]:offsets[k + 1]] = specimen
+        specimen_terms.append(VarianceTerm(spec, dof, f"model seed taken as one specimen like {source}"))
+    if model_per_seed is not None and len(model_per_seed) >= 2:
+        stacked = np.vstack([_stack(p) for p in model_per_seed])
+        term = mean_deviation_term(stacked - stacked.mean(axis=0), f"model: {len(model_per_seed)} structure seeds")
+        terms.append(term)
+    else:
+        terms += specimen_terms
+    return terms
+
+
 def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_parameters: Sequence[str] = DEFAULT_BASE_PARAMETERS,
              executor=None, alpha: float = DEFAULT_ALPHA, ambiguity_chi2: float = DEFAULT_AMBIGUITY_CHI2,
-             base_step: float = DEFAULT_BASE_STEP) -> dict:
+             base_step: float = DEFAULT_BASE_STEP, model_seeds: int = DEFAULT_MODEL_SEEDS) -> dict:
     """Simulate the base model, its base-parameter sensitivities and every candidate's signature on the same
-    structure seed, then :func:`linear_diagnosis`. Returns the JSON-ready report."""
+    ``model_seeds`` structure seeds (common random numbers), then :func:`linear_diagnosis` with the noise
+    measured from the replicates and the model's seeds. Returns the JSON-ready report."""
     from ..effects.base import get_effect, list_effects
-    from .compare import comparable, predictions, run_scenes, scenes_for_targets
+    from .compare import comparable, model_seeds_of, predictions, run_scenes, scenes_for_targets
     from .targets import designs_present, simulated_targets, skipped_tests
 
     sims = simulated_targets(list(targets))
@@ -335,32 +470,38 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     names = [e.name for e in list_effects()] if candidates is None else list(candidates)
     effects = [get_effect(n, "--candidates") for n in names if n not in present]
     base_values = {p: _get_path(scene, p) for p in base_parameters}
+    seeds = model_seeds_of(scene, model_seeds)
 
     variants: list[tuple[str, dict]] = [("base", {})]
     variants += [(f"base:{p}", {p: base_values[p] * (1.0 + base_step)}) for p in base_parameters]
     variants += [(f"effect:{e.name}", candidate_overrides(scene, e)) for e in effects]
     base_scenes = scenes_for_targets(scene, sims)
     scenes, labels, index = [], [], {}
-    for label, changes in variants:
-        for k, target in enumerate(sims):
-            acts = True
-            if label.startswith("effect:"):
-                effect = get_effect(label.split(":", 1)[1])
-                acts = effect.acts_at(base_scenes[k].get("protocol"), effect.with_strength(effect.probe))
-            if acts:
-                index[(label, k)] = len(scenes)
-                scenes.append(scenes_for_targets(scene, [target], changes)[0])
-                labels.append(f"{label} @ {target.test_id}")
+    for seed in seeds:
+        for label, changes in variants:
+            for k, target in enumerate(sims):
+                if label.startswith("effect:"):
+                    effect = get_effect(label.split(":", 1)[1])
+                    if not effect.acts_at(base_scenes[k].get("protocol"), effect.with_strength(effect.probe)):
+                        continue
+                index[(label, k, seed)] = len(scenes)
+                scenes.append(scenes_for_targets(scene, [target], dict(changes) | {"structure.seed": seed})[0])
+                labels.append(f"{label} @ {target.test_id} seed {seed}")
     records = run_scenes(scenes, executor, desc="diagnose", labels=labels)
 
-    def preds(label):
-        recs = [records[index[(label, k)]] if (label, k) in index else records[index[("base", k)]] for k in range(len(sims))]
+    def preds(label, seed):
+        recs = [records[index[(label, k, seed)]] if (label, k, seed) in index else records[index[("base", k, seed)]]
+                for k in range(len(sims))]
         return predictions(sims, recs)
 
-    base_pred = preds("base")
+    def mean_preds(label):
+        per_seed = [preds(label, seed) for seed in seeds]
+        return [np.mean([p[b] for p in per_seed], axis=0) for b in range(len(per_seed[0]))], per_seed
+
+    base_pred, base_per_seed = mean_preds("base")
     all_blocks = [b for t in sims for b in t.blocks]
     blocks, kept, missing = comparable(all_blocks, base_pred)
-    keep = [all(np.isfinite(p)) for p in base_pred]
+    keep = [bool(np.all(np.isfinite(p))) for p in base_pred]
 
     def kept_only(values):
         return [v for v, k in zip(values, keep) if k]
@@ -369,13 +510,14 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     base_columns = {}
     for p in base_parameters:
         step = base_values[p] * base_step
-        base_columns[p] = [np.nan_to_num((q - b0) / step) for q, b0 in zip(kept_only(preds(f"base:{p}")), kept)]
+        base_columns[p] = [np.nan_to_num((q - b0) / step) for q, b0 in zip(kept_only(mean_preds(f"base:{p}")[0]), kept)]
     cands = []
     for e in effects:
-        signature = [np.nan_to_num(q - b0) for q, b0 in zip(kept_only(preds(f"effect:{e.name}")), kept)]
+        signature = [np.nan_to_num(q - b0) for q, b0 in zip(kept_only(mean_preds(f"effect:{e.name}")[0]), kept)]
         cands.append(Candidate(e.name, signature, coefficient_bounds(e), tuple(e.shows_in), e.meaning))
+    terms = noise_terms(blocks, [kept_only(p) for p in base_per_seed] if len(seeds) >= 2 else None)
     report = linear_diagnosis(blocks, residual, base_columns, cands, alpha=alpha, ambiguity_chi2=ambiguity_chi2,
-                              designs_present=designs_present(list(targets)))
+                              designs_present=designs_present(list(targets)), variance_terms=terms)
     by_name = {e.name: e for e in effects}
     for row in report["candidates"]:
         e = by_name[row["effect"]]
@@ -385,6 +527,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
         row["declared_regimes"] = list(e.regimes)
         row["conditions"] = e.conditions
     report["scene"] = scene.source
+    report["model_seeds"] = seeds
     report["already_in_scene"] = present
     report["tests"] = [{"id": t.test_id, "replicates": t.replicate_ids, "kind": t.kind, "conditions": t.conditions,
                         "regimes": t.regimes.summary() if t.regimes else {}} for t in sims]
@@ -404,10 +547,14 @@ def format_report(report: dict) -> str:
         for name in sorted(now[key]):
             e, r = now[key][name], retuned[key][name]
             lines.append(f"  {title + ' ' + name:<30}{e['relative_rms']:>9.3f}{e['chi2_per_point']:>9.2f}{r['relative_rms']:>20.3f}")
-    lines += ["", f"Misfit after re-tuning {', '.join(report['base_parameters']) or 'nothing'}: chi2 = {report['chi2_after_base_retune']:.1f} "
-              f"on {report['dof_after_base_retune']} dof (p = {report['p_misfit_after_base_retune']:.2g})", "",
+    worst = (report.get("residual_segments_after_base_retune") or [None])[0]
+    lines += ["", f"Misfit after re-tuning {', '.join(report['base_parameters']) or 'nothing'}: working chi2 = {report['chi2_after_base_retune']:.1f} "
+              f"on {report['dof_after_base_retune']} points; most significant residual segment: "
+              + (f"{worst['test']} {worst['regime']} {worst['shape']} (t = {worst['t']:.1f}, {worst['dof']:.1f} dof, "
+                 f"p corrected = {worst['p_corrected']:.2g})" if worst else "none"),
+              "Noise: " + "; ".join(t["source"] if isinstance(t, dict) else str(t) for t in report.get("noise_terms", [])), "",
               "Candidates, ranked by the chi2 each is expected to remove:",
-              f"  {'effect':<26}{'chi2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'strength':>11}{'error now->after':>18}  fixes"]
+              f"  {'effect':<26}{'t^2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'strength':>11}{'error now->after':>18}  fixes"]
     for row in report["candidates"]:
         lines.append(f"  {row['effect']:<26}{row['chi2_drop']:>10.1f}{row['p_value_corrected']:>11.2g}{'yes' if row['significant'] else 'no':>8}"
                      f"{row.get('expected_strength', row['coefficient']):>11.3g}{row['expected_error_before']:>9.3f}->{row['expected_error_after']:<8.3f} "

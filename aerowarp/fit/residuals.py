@@ -13,6 +13,7 @@ freedom as points.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 from scipy.linalg import cho_factor, solve_triangular
@@ -42,6 +43,9 @@ class Block:
     scale: float         # the block's magnitude [unit] for relative errors: max |measured|
     noise_source: str = "stated"
     shift_fraction: float = 0.0   # share [1] of the noise variance that is one level shift of the whole curve
+    replicate_deviations: np.ndarray | None = None   # (n, points): each replicate minus the replicate mean [unit]
+    data_sigma: np.ndarray | None = None   # without replicate curves: std [unit] of the measured value (stated or feature std/sqrt(n))
+    data_dof: float = math.inf             # degrees of freedom [1] behind data_sigma (inf: stated, n - 1: a feature's std)
 
     @property
     def n(self) -> int:
@@ -125,3 +129,36 @@ def shift_fraction_from_deviations(deviations: np.ndarray) -> float:
     total = float(np.mean(dev ** 2))
     level = float(np.mean(np.mean(dev, axis=1) ** 2))
     return level / total if total > 0 else 0.0
+
+
+@dataclasses.dataclass(frozen=True)
+class VarianceTerm:
+    """One independent source of noise in the residual r = measured - model: Cov(r) gains R^T R.
+
+    ``rows``: (m, N) stacked raw-unit rows (e.g. replicate deviations scaled by 1/sqrt(n (n - 1)), so that
+    R^T R is the covariance of the mean of n specimens); ``dof``: the degrees of freedom [1] of the estimate
+    (math.inf for a stated, known covariance); ``source``: what it is, in words.
+    """
+
+    rows: np.ndarray
+    dof: float
+    source: str = ""
+
+
+def mean_deviation_term(deviations: np.ndarray, source: str) -> VarianceTerm | None:
+    """The term of the mean of n specimens from their deviations D (n, N) from that mean: Cov = D^T D / (n (n - 1)), n - 1 dof."""
+    dev = np.asarray(deviations, float)
+    n = dev.shape[0]
+    if n < 2:
+        return None
+    return VarianceTerm(dev / math.sqrt(n * (n - 1)), float(n - 1), source)
+
+
+def satterthwaite(parts: np.ndarray, dofs: np.ndarray) -> tuple[float, float]:
+    """(V, nu): the variance V = sum v_t of independent estimated parts v_t [unit^2] with nu_t dof each, and
+    its Welch-Satterthwaite effective dof nu = V^2 / sum (v_t^2 / nu_t) (inf when every part is known)."""
+    parts, dofs = np.asarray(parts, float), np.asarray(dofs, float)
+    total = float(parts.sum())
+    finite = np.isfinite(dofs)
+    denominator = float(np.sum(parts[finite] ** 2 / dofs[finite])) if finite.any() else 0.0
+    return total, (total ** 2 / denominator if denominator > 0 else math.inf)

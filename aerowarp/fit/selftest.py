@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -90,6 +91,8 @@ def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: i
             effect = get_effect(name) if name != OUTSIDE else outside_effect()
             u = math.exp(rng.uniform(*np.log(STRENGTH_RANGE)))
             lo, hi = effect.strength_bounds
+            if effect.strength_field.metadata.get("lt") is not None:   # an open upper bound: stay inside it
+                hi = effect.null + 0.9 * (hi - effect.null)
             strength = float(np.clip(effect.null + u * (effect.probe - effect.null), lo, hi if hi < math.inf else 1e300))
             if name == "prune_dead_ends":
                 strength = min(strength, 0.6)   # keep most of a small, nearly loop-free specimen
@@ -116,7 +119,15 @@ def correlated_noise(rng, x: np.ndarray, amplitude: float, length: float) -> np.
     return amplitude * (np.linalg.cholesky(cov) @ rng.normal(size=x.size))
 
 
-def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = 3, noise_rel: float = 0.02,
+REPLICATES = 5
+"""Replicate specimens (structure seeds) per synthetic test."""
+MODEL_SEEDS = 4
+"""Structure seeds of the model in the diagnosis (their scatter is part of the noise)."""
+ADD_EFFECT_SEEDS = 2
+"""Structure seeds of the model while add-effect fits the strength (fewer, to keep the benchmark in minutes)."""
+
+
+def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = REPLICATES, noise_rel: float = 0.02,
                   noise_corr: float = 0.03, points: int = 100) -> Path:
     """Simulate the case's data (hidden effect on, data seeds) and write ``dataset.toml`` + curve CSVs."""
     import tomli_w
@@ -135,7 +146,9 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = 3
     for (test, r), record in zip(names, records):
         e, s = np.asarray(record["curve"]["strain"]), np.asarray(record["curve"]["stress_pa"])
         x = path_coordinate(e)
-        grid = np.linspace(x[0], x[-1], points)
+        # the strain reversals stay exact, so every case's cyclic test has the same turning strains (shared model runs)
+        from ..lab.cyclic import turning_points
+        grid = np.union1d(np.linspace(x[0], x[-1], points), x[turning_points(e)])
         e, s = np.interp(grid, x, e), np.interp(grid, x, s)
         s = s + correlated_noise(rng, grid, noise_rel * float(np.max(np.abs(s))), noise_corr)
         csv = folder / f"{test['id']}_r{r}.csv"
@@ -154,32 +167,36 @@ def _strength_name(name: str) -> str:
     return (outside_effect() if name == OUTSIDE else get_effect(name)).strength
 
 
-def run_case(case: Case, scene, executor, folder: Path, add: bool = True) -> dict:
+def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
+             replicates: int = REPLICATES) -> dict:
     """Make the case's data, diagnose, and add the named effect; the outcome as a dict."""
     from .add_effect import add_effect
     from .compare import load_targets
     from .diagnose import diagnose
     started = time.perf_counter()
-    dataset = write_dataset(folder / f"case_{case.index:02d}", case, scene, executor)
+    dataset = write_dataset(folder / f"case_{case.index:02d}", case, scene, executor, replicates=replicates)
     targets = load_targets(dataset)
     candidates = [e.name for e in list_effects() if e.name != OUTSIDE]
-    report = diagnose(scene, targets, candidates=candidates, executor=executor)
+    report = diagnose(scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds)
     verdict = report["verdict"]
     group = verdict.get("ambiguity_group") or ([verdict["effect"]] if verdict.get("effect") else [])
+    strict_group = group if verdict["kind"] == "effect" else []
     out = {"case": case.index, "hidden": case.effect, "strength": case.strength, "verdict": verdict["kind"],
-           "named": verdict.get("effect"), "group": group, "regime": verdict.get("regime"),
-           "top_candidates": [(c["effect"], round(c["chi2_drop"], 1)) for c in report["candidates"][:3]],
+           "named": verdict.get("effect"), "partial": verdict.get("partial_candidate"), "group": group, "regime": verdict.get("regime"),
+           "verdict_text": verdict["text"],
+           "top_candidates": [(c["effect"], round(c["t"], 1), bool(c["significant"])) for c in report["candidates"][:3]],
            "error_before": report["candidates"][0]["expected_error_before"] if report["candidates"] else None}
     if case.effect is None:
         out["correct"] = verdict["kind"] == "none"
     elif case.effect == OUTSIDE:
         out["correct"] = verdict["kind"] != "effect"
     else:
-        out["correct"] = case.effect in group
+        out["correct"] = case.effect in strict_group
+        out["best_candidate_correct"] = case.effect in group
     if add and verdict["kind"] == "effect":
         named = verdict["effect"]
         start = next(c["expected_strength"] for c in report["candidates"] if c["effect"] == named)
-        outcome = add_effect(scene, named, targets, executor, start=start)
+        outcome = add_effect(scene, named, targets, executor, start=start, model_seeds=min(ADD_EFFECT_SEEDS, model_seeds))
         out["error_before"], out["error_after"] = outcome.before.error(), outcome.after.error()
         out["error_drop"] = 1.0 - out["error_after"] / out["error_before"] if out["error_before"] > 0 else 0.0
         out["fitted_strength"] = outcome.strength
@@ -234,6 +251,7 @@ def summarize(results: list[dict], right_regime: str | None = None) -> dict:
     return {
         "cases": len(results),
         "top1_accuracy": float(np.mean([r["correct"] for r in effect_cases])) if effect_cases else None,
+        "best_candidate_accuracy": float(np.mean([r.get("best_candidate_correct", False) for r in effect_cases])) if effect_cases else None,
         "per_effect_accuracy": {k: float(np.mean(v)) for k, v in per_effect.items()},
         "median_error_drop": float(np.median(drops)) if drops else None,
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
@@ -245,7 +263,7 @@ def summarize(results: list[dict], right_regime: str | None = None) -> dict:
 
 def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: int = 0, effects=None, workers: int | None = None,
                  backend: str = "auto", cache_folder: Path | None = None, folder: Path | None = None, progress: bool = True,
-                 scene_raw: dict | None = None) -> dict:
+                 scene_raw: dict | None = None, model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES) -> dict:
     """The whole self-test; returns {"cases": [...], "summary": {...}, "seconds": ...}."""
     _register_outside()
     scene = model_scene(scene_raw)
@@ -257,6 +275,9 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
         with Executor(backend=backend, workers=workers, cache=cache, progress=progress) as executor:
             results = []
             for case in cases:
-                results.append(run_case(case, scene, executor, base))
+                results.append(run_case(case, scene, executor, base, model_seeds=model_seeds, replicates=replicates))
+                if progress:
+                    r = results[-1]
+                    print(f"case {r['case']}: hidden {r['hidden']}, {r['verdict_text']}, drop {r.get('error_drop')}", file=sys.stderr, flush=True)
             right = outside_regime(scene, executor, base) if outside else None
     return {"cases": results, "summary": summarize(results, right), "seconds": time.perf_counter() - started}

@@ -6,8 +6,11 @@ mean, and the lag-1 autocorrelation of their deviations gives the correlation le
 Without replicates the noise is stated: ``noise_rel`` of the curve's scale (or of a feature's mean),
 correlated over ``noise_corr_strain``.
 
-The model's own structure realisation scatters like one more specimen, so the noise of
-``measured mean - model`` is ``sigma_rep^2 / n + model_noise_factor * sigma_rep^2``.
+Each block also keeps what the diagnosis needs to estimate the noise instead of assuming it: the
+replicates' deviations from their mean (curves), or the measured value's standard deviation and its
+degrees of freedom (features, stated noise). The block's ``sigma`` (``sigma_rep^2 / n +
+model_noise_factor * sigma_rep^2``: the model's structure realisation scatters like one more specimen)
+is the working metric of whitening and of the errors per point.
 """
 
 from __future__ import annotations
@@ -94,6 +97,7 @@ def _stress_block(target_id, curves, noise: NoiseModel, labels_from) -> tuple[Bl
         shift = shift_fraction_from_deviations(normalised)
         corr = correlation_length_from_deviations(x, normalised - normalised.mean(axis=1, keepdims=True))
         source = f"{n} replicates (level-shift share {shift:.2f}, correlation length {corr:.3g})"
+        deviations, data_sigma = stack - mean, None
     else:
         mean = stress_lead
         scale = float(np.max(np.abs(mean)))
@@ -101,8 +105,10 @@ def _stress_block(target_id, curves, noise: NoiseModel, labels_from) -> tuple[Bl
         corr = noise.noise_corr_strain
         shift = 0.0
         source = f"stated: {noise.noise_rel:g} of the stress, correlated over {noise.noise_corr_strain:g} strain"
+        deviations, data_sigma = None, sigma / math.sqrt(1.0 + noise.model_noise_factor)
     regimes = detect_regimes(strain, mean)
-    block = Block(target_id, "stress_pa", "curve", x, strain, mean, sigma, float(corr), regimes.labels, scale, source, shift)
+    block = Block(target_id, "stress_pa", "curve", x, strain, mean, sigma, float(corr), regimes.labels, scale, source, shift,
+                  replicate_deviations=deviations, data_sigma=data_sigma)
     return block, regimes, (strain, mean)
 
 
@@ -112,11 +118,13 @@ def _feature_block(target_id, name, feature, noise: NoiseModel, label: str, stra
     if feature.std is not None and feature.std > 0:
         sigma = feature.std * math.sqrt(1.0 / n + noise.model_noise_factor)
         source = f"replicate spread ({n} specimens)"
+        data_sigma, dof = feature.std / math.sqrt(n), (float(n - 1) if n > 1 else math.inf)
     else:
         sigma = noise.noise_rel * abs(mean) * math.sqrt(1.0 / n + noise.model_noise_factor) if mean else noise.noise_rel
         source = f"stated: {noise.noise_rel:g} of the value"
+        data_sigma, dof = (noise.noise_rel * abs(mean) if mean else noise.noise_rel) / math.sqrt(n), math.inf
     return Block(target_id, name, "feature", np.zeros(1), np.array([strain]), np.array([mean]), np.array([sigma]), 0.0,
-                 np.array([label]), abs(mean) if mean else 1.0, source)
+                 np.array([label]), abs(mean) if mean else 1.0, source, data_sigma=np.array([data_sigma]), data_dof=dof)
 
 
 def _groups(dataset, only: list[str] | None) -> list[list]:
