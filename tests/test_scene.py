@@ -76,3 +76,5 @@ def test_presets_inherit_the_thesis_scene():
     friction = load_scene("scenes/sensitivity_friction.toml")
     assert friction.get("material") == thesis.get("material")
     assert load_scene("scenes/sensitivity_kn.toml").get("material").ks_n_per_m == 140.0
+    small = load_scene("scenes/thesis_compression_small.toml")
+    assert small.structure.particles == 300 and small.get("material") == thesis.get("material")
