@@ -49,7 +49,15 @@ DESIGN = (
 """The three measured tests of every synthetic dataset."""
 
 STRENGTH_RANGE = (0.7, 2.0)
-"""A hidden effect's strength is null + u (probe - null), u log-uniform in this range (clipped to bounds)."""
+"""A hidden effect's strength is null + u (probe - null), u log-uniform in this range (clipped to bounds),
+unless :data:`THESIS_STRENGTHS` gives the effect a measured magnitude."""
+
+THESIS_STRENGTHS = {
+    "rate_dependent_bonds": (0.07, 0.15),   # thesis Fig. 19: E 128 -> 205 MPa over 100x, m = ln(205/128)/ln(100) = 0.102
+    "cryogenic_bonds": (1.5, 3.5),          # thesis Fig. 20: 450/128 - 1 = 2.5 at -196 °C
+}
+"""Hidden strengths (log-uniform in [lo, hi], absolute) for the effects the thesis measured: its value
+within a factor ~1.5 either way (docs/effects.md, "Hidden-effect benchmark")."""
 from .outside_effect import OUTSIDE
 
 
@@ -93,7 +101,12 @@ def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: i
             lo, hi = effect.strength_bounds
             if effect.strength_field.metadata.get("lt") is not None:   # an open upper bound: stay inside it
                 hi = effect.null + 0.9 * (hi - effect.null)
-            strength = float(np.clip(effect.null + u * (effect.probe - effect.null), lo, hi if hi < math.inf else 1e300))
+            strength = effect.null + u * (effect.probe - effect.null)
+            if name in THESIS_STRENGTHS:   # the same draw, mapped log-uniformly onto the thesis's range
+                a, b = THESIS_STRENGTHS[name]
+                fraction = math.log(u / STRENGTH_RANGE[0]) / math.log(STRENGTH_RANGE[1] / STRENGTH_RANGE[0])
+                strength = a * (b / a) ** fraction
+            strength = float(np.clip(strength, lo, hi if hi < math.inf else 1e300))
             if name == "prune_dead_ends":
                 strength = min(strength, 0.6)   # keep most of a small, nearly loop-free specimen
         cases.append(Case(k, name, strength, data_seed=1000 + 17 * k))
@@ -119,11 +132,11 @@ def correlated_noise(rng, x: np.ndarray, amplitude: float, length: float) -> np.
     return amplitude * (np.linalg.cholesky(cov) @ rng.normal(size=x.size))
 
 
-REPLICATES = 5
+REPLICATES = 10
 """Replicate specimens (structure seeds) per synthetic test."""
-MODEL_SEEDS = 4
+MODEL_SEEDS = 8
 """Structure seeds of the model in the diagnosis (their scatter is part of the noise)."""
-ADD_EFFECT_SEEDS = 2
+ADD_EFFECT_SEEDS = 4
 """Structure seeds of the model while add-effect fits the strength (fewer, to keep the benchmark in minutes)."""
 
 
