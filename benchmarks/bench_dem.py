@@ -17,7 +17,7 @@ import time
 import numpy as np
 import warp as wp
 
-from aerowarp.cli.run_cmd import read_structure
+from aerowarp.structure import load_structure
 from aerowarp.dem.model import Model
 from aerowarp.dem.params import Material
 from aerowarp.dem.solver import Solver
@@ -67,7 +67,7 @@ def main() -> None:
     parser.add_argument("--thesis", action="store_true", help="also time the thesis scene (to 77 %%) on the packing")
     args = parser.parse_args()
     wp.init()
-    structure = read_structure(args.packing)
+    structure = load_structure(args.packing)
     material = Material(kn_n_per_m=135.0, ks_n_per_m=130.0, bond_radius_ratio=1.0)
     print("| N | bonds | steps | particle-steps/s (median) | all repeats | ns per particle-step |")
     print("| --- | --- | --- | --- | --- | --- |")

@@ -21,7 +21,7 @@ from pathlib import Path
 import warp as wp
 
 from aerowarp.api import prepare
-from aerowarp.cli.run_cmd import read_structure
+from aerowarp.structure import load_structure
 from aerowarp.protocols.compression import UniaxialCompression
 from aerowarp.protocols.run import run_protocol
 from aerowarp.scene import parse_scene
@@ -41,7 +41,7 @@ def run_yade(packing: str, steps: int) -> dict:
 
 
 def run_aerowarp(packing: str, steps: int, dt: float) -> dict:
-    structure = read_structure(packing)
+    structure = load_structure(packing)
     table = {"structure": {}, "material": {"kn_n_per_m": 135.0, "ks_n_per_m": 130.0, "friction": 0.6, "damping": 0.7,
                                            "bond_radius_ratio": 1.0, "timestep_s": dt},
              "protocol": {"platen_speed_m_s": VELOCITY, "ramp_strain": 0.0}}
