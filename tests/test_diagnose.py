@@ -144,3 +144,31 @@ def test_strong_hidden_signature_is_named_with_measured_noise():
         residual, terms = _estimated_noise_case(rng, 12.0, CANDIDATES[1])
         hits += CANDIDATES[1].name in linear_diagnosis(blocks(), residual, BASE, CANDIDATES, variance_terms=terms)["verdict"].get("ambiguity_group", [])
     assert hits >= 16
+
+
+def test_log_block_makes_multiplicative_scatter_additive_and_keeps_raw_error_tables():
+    """Specimens s_i = m * exp(e_i) (a seed 2-4x stiffer than another): in g = asinh(v / 2 s0) their deviations are
+    e_i - mean(e) wherever m >> s0, the block's mean is the geometric mean, and sigma maps to sigma / m."""
+    from aerowarp.fit.diagnose import RawView, log_block, log_floor, log_transform
+    rng = np.random.default_rng(9)
+    m = 1e5 * (1 + 20 * X)                       # Pa, max 1.7e6: s0 = 2 % of it
+    e = rng.normal(0.0, 0.4, size=(10, 1))       # one multiplicative factor per specimen
+    specimens = m * np.exp(e)
+    mean = specimens.mean(axis=0)
+    raw = Block("a", "stress_pa", "curve", X, X, mean, 0.1 * mean, 0.05, LABELS, float(mean.max()),
+                replicate_deviations=specimens - mean)
+    logged = log_block(raw)
+    floor = log_floor(raw)
+    assert floor == pytest.approx(0.02 * mean.max())
+    assert log_transform(0.0, floor) == 0.0 and log_transform(-1.0, floor) == -log_transform(1.0, floor)
+    far = specimens.min(axis=0) > 10 * floor     # where g ~ ln(v / s0) to 1 %
+    assert far.sum() > 60
+    assert np.allclose(logged.replicate_deviations[:, far], (e - e.mean()) * np.ones(far.sum()), atol=0.015)
+    assert np.allclose(logged.measured[far], np.log(m[far] / floor) + e.mean(), atol=0.015)
+    assert np.allclose(logged.sigma, 0.1 * mean / np.sqrt(mean ** 2 + 4 * floor ** 2))
+    # the statistics in g, the error tables in Pa: the same report as the raw diagnosis there
+    base = {"stiffness": [X]}
+    cand = [Candidate("rate", [3 * X])]
+    residual = [noise(rng)]
+    report = linear_diagnosis([blocks()[0]], [noise(rng)], base, cand, raw=RawView([raw], residual, base, {"rate": [3 * X]}))
+    assert report["errors"] == linear_diagnosis([raw], residual, base, cand)["errors"]

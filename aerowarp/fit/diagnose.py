@@ -2,6 +2,12 @@
 
 Method (linear, with common random numbers):
 
+0. the statistics run on g(v) = asinh(v / (2 s0)) of every compared value v (stress [Pa], a feature),
+   s0 = 2 % of the block's scale (:func:`log_block`): g ~ ln v, so a residual is a relative error [1]
+   (positive: measured above the model) and the multiplicative seed scatter of a small specimen becomes
+   roughly additive and symmetric; replicates and model seeds are averaged in g (geometric means),
+   signatures and sensitivities are per-seed changes of g. The error tables (relative RMS error per test
+   and regime, chi^2 per point) stay in raw units, the fitted coefficients applied to the raw changes;
 1. the model is the mean over K structure seeds (``model_seeds``); the residual r = measured mean -
    model mean of every compared block (curves and features) is whitened with a *working* covariance
    (the blocks' sigma, correlation length and level-shift share): z = L^-1 r. The working covariance
@@ -209,16 +215,33 @@ def residual_segments(blocks: Sequence[Block], whiten: Whitener, basis: np.ndarr
     return sorted(out, key=lambda row: row["p"])
 
 
+@dataclasses.dataclass(frozen=True)
+class RawView:
+    """The same comparison in the quantities' own units, for the user-facing error tables when the statistics
+    run on transformed values (:func:`log_block`): raw blocks, residuals (measured - model), base columns
+    {parameter: per-block change per unit step} and candidate signatures {effect: per-block change at coefficient 1}."""
+
+    blocks: list[Block]
+    residual: list[np.ndarray]
+    base_columns: dict[str, list[np.ndarray]]
+    signatures: dict[str, list[np.ndarray]]
+
+
 def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], base_columns: dict[str, list[np.ndarray]],
                      candidates: Sequence[Candidate], alpha: float = DEFAULT_ALPHA,
                      ambiguity_chi2: float = DEFAULT_AMBIGUITY_CHI2, explained_fraction: float = DEFAULT_EXPLAINED_FRACTION,
-                     designs_present: Sequence[str] = (), variance_terms: Sequence[VarianceTerm] | None = None) -> dict:
+                     designs_present: Sequence[str] = (), variance_terms: Sequence[VarianceTerm] | None = None,
+                     raw: RawView | None = None) -> dict:
     """The diagnosis report (JSON-ready) from residuals, base sensitivities and candidate signatures.
 
-    ``residual``: measured - model per block (raw units); ``base_columns``: {base parameter: per-block
-    change of the model per unit step}; ``candidates``: signatures; ``variance_terms``: the observed noise
-    sources (replicates, model seeds), None to trust the blocks' working covariance. See the module docstring.
+    ``residual``: measured - model per block (the units the statistics run in); ``base_columns``: {base
+    parameter: per-block change of the model per unit step}; ``candidates``: signatures; ``variance_terms``:
+    the observed noise sources (replicates, model seeds), None to trust the blocks' working covariance;
+    ``raw``: the same in raw units for the error tables (None: the statistics' own units). The fitted
+    coefficients (candidate, base re-tune) are applied to the raw columns: the same first-order model.
+    See the module docstring.
     """
+    raw = raw or RawView(list(blocks), list(residual), dict(base_columns), {c.name: c.signature for c in candidates})
     whiten = Whitener(list(blocks))
     noise = NoiseEstimate(whiten, blocks, variance_terms)
     z = whiten(residual)
@@ -235,12 +258,12 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     p_misfit = segments_base[0]["p_corrected"] if segments_base else 1.0
 
     # The residual after re-tuning the base parameters alone, back in raw units, for "where it fails".
-    raw_r = _stack(residual)
-    jb_raw = np.column_stack([_stack(base_columns[name]) for name in base_names]) if base_names else np.zeros((n_points, 0))
+    raw_r = _stack(raw.residual)
+    jb_raw = np.column_stack([_stack(raw.base_columns[name]) for name in base_names]) if base_names else np.zeros((n_points, 0))
     delta_base = np.linalg.lstsq(jb, z, rcond=None)[0] if base_names else np.zeros(0)
     retuned_raw = raw_r - (jb_raw @ delta_base if base_names else 0.0)
-    errors_now = regime_errors(blocks, residual)
-    errors_retuned = regime_errors(blocks, _split(retuned_raw, blocks))
+    errors_now = regime_errors(raw.blocks, raw.residual)
+    errors_retuned = regime_errors(raw.blocks, _split(retuned_raw, raw.blocks))
 
     k = max(len(candidates), 1)
     rows = []
@@ -254,10 +277,10 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         drop = working_drop * float(ps @ ps) / variance if variance > 0 else 0.0
         p = test["p"] if drop > 0 else 1.0
         # joint least squares of base parameters and the candidate, at the bounded coefficient
-        s_raw = _stack(cand.signature)
+        s_raw = _stack(raw.signatures[cand.name])
         delta = np.linalg.lstsq(jb, z - a * s, rcond=None)[0] if base_names else np.zeros(0)
         fitted_raw = raw_r - a * s_raw - (jb_raw @ delta if base_names else 0.0)
-        errors_after = regime_errors(blocks, _split(fitted_raw, blocks))
+        errors_after = regime_errors(raw.blocks, _split(fitted_raw, raw.blocks))
         absorbed = 1.0 - float(ps @ ps) / float(s @ s) if float(s @ s) > 0 else 1.0
         fixes_regimes = sorted(name for name, e in errors_after["regimes"].items()
                                if e["relative_rms"] < 0.8 * errors_retuned["regimes"][name]["relative_rms"])
@@ -270,8 +293,8 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             "coefficient": a, "signature_norm": float(math.sqrt(s @ s)),
             "signature_noise_units": float(math.sqrt(float(ps @ ps) ** 2 / variance)) if variance > 0 else 0.0,
             "absorbed_by_base_fraction": float(absorbed),
-            "expected_error_before": overall_error(blocks, residual),
-            "expected_error_after": overall_error(blocks, _split(fitted_raw, blocks)),
+            "expected_error_before": overall_error(raw.blocks, raw.residual),
+            "expected_error_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks)),
             "fixes_regimes": fixes_regimes, "fixes_tests": fixes_tests,
             "error_after_by_regime": {name: e["relative_rms"] for name, e in errors_after["regimes"].items()},
             "error_after_by_test": {name: e["relative_rms"] for name, e in errors_after["tests"].items()},
@@ -408,6 +431,41 @@ def coefficient_bounds(effect) -> tuple[float, float]:
     return (min(a, b), max(a, b))
 
 
+LOG_FLOOR_FRACTION = 0.02
+"""The floor s0 [1 of a block's scale, max |measured|] of the statistics' log transform g(v) = asinh(v / (2 s0)):
+g ~ ln(v / s0) (relative errors) where |v| >> s0, linear (absolute errors of 1 / (2 s0)) near zero stress."""
+
+
+def log_transform(values, floor: float) -> np.ndarray:
+    """g(v) = asinh(v / (2 s0)) [1] of values v [unit] with floor s0 [unit]: ln(v / s0) for v >> s0, odd and finite at 0."""
+    return np.arcsinh(np.asarray(values, float) / (2.0 * floor))
+
+
+def log_floor(block: Block) -> float:
+    """The floor s0 [unit of the block] of :func:`log_transform`: ``LOG_FLOOR_FRACTION`` of the block's scale."""
+    return LOG_FLOOR_FRACTION * block.scale if block.scale > 0 else 1.0
+
+
+def log_block(block: Block) -> Block:
+    """The block in log units for the statistics (:func:`log_transform`, floor :func:`log_floor`): the measured value is
+    the mean of the replicates' g (a geometric mean), their deviations are taken in g, and the working sigma and a
+    stated ``data_sigma`` map through dg/dv = 1 / sqrt(v^2 + 4 s0^2) (relative errors [1]); ``scale`` becomes 1.
+    The specimen scatter of the 300-particle CI model is multiplicative (one seed 2-4x stiffer than another),
+    which g turns roughly additive and symmetric."""
+    floor = log_floor(block)
+    slope = 1.0 / np.sqrt(np.asarray(block.measured, float) ** 2 + 4.0 * floor ** 2)
+    if block.replicate_deviations is not None:
+        specimens = log_transform(block.measured + np.asarray(block.replicate_deviations, float), floor)
+        measured = specimens.mean(axis=0)
+        deviations = specimens - measured
+    else:
+        measured, deviations = log_transform(block.measured, floor), None
+    return dataclasses.replace(block, measured=measured, sigma=np.asarray(block.sigma, float) * slope, scale=1.0,
+                               replicate_deviations=deviations,
+                               data_sigma=None if block.data_sigma is None else np.asarray(block.data_sigma, float) * slope,
+                               noise_source=f"{block.noise_source}; statistics on asinh(v / {2.0 * floor:.3g})")
+
+
 DEFAULT_MODEL_SEEDS = 4
 """Structure realisations of the model [1]: their scatter is measured, not assumed (>= 2 to estimate it)."""
 
@@ -506,18 +564,33 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     def kept_only(values):
         return [v for v, k in zip(values, keep) if k]
 
+    # raw units: the error tables; log units (log_block): the statistics, per seed then averaged (common random numbers)
+    stats_blocks = [log_block(b) for b in blocks]
+    floors = [log_floor(b) for b in blocks]
+    base_seeds = [kept_only(p) for p in base_per_seed]
+    base_log = [[log_transform(v, f) for v, f in zip(p, floors)] for p in base_seeds]
+
+    def change(label, per_unit: float = 1.0):
+        """(raw change of the seed-mean model, mean over seeds of the change of g) of ``label`` against the base, per unit."""
+        q_mean, q_seeds = mean_preds(label)
+        raw_change = [np.nan_to_num((q - b0) / per_unit) for q, b0 in zip(kept_only(q_mean), kept)]
+        log_change = [np.nan_to_num(np.mean([log_transform(kept_only(q)[j], floors[j]) - b[j] for q, b in zip(q_seeds, base_log)],
+                                            axis=0) / per_unit) for j in range(len(kept))]
+        return raw_change, log_change
+
     residual = [b.measured - p for b, p in zip(blocks, kept)]
-    base_columns = {}
+    residual_log = [b.measured - np.mean([p[j] for p in base_log], axis=0) for j, b in enumerate(stats_blocks)]
+    base_columns, base_columns_log = {}, {}
     for p in base_parameters:
-        step = base_values[p] * base_step
-        base_columns[p] = [np.nan_to_num((q - b0) / step) for q, b0 in zip(kept_only(mean_preds(f"base:{p}")[0]), kept)]
-    cands = []
+        base_columns[p], base_columns_log[p] = change(f"base:{p}", base_values[p] * base_step)
+    cands, signatures = [], {}
     for e in effects:
-        signature = [np.nan_to_num(q - b0) for q, b0 in zip(kept_only(mean_preds(f"effect:{e.name}")[0]), kept)]
-        cands.append(Candidate(e.name, signature, coefficient_bounds(e), tuple(e.shows_in), e.meaning))
-    terms = noise_terms(blocks, [kept_only(p) for p in base_per_seed] if len(seeds) >= 2 else None)
-    report = linear_diagnosis(blocks, residual, base_columns, cands, alpha=alpha, ambiguity_chi2=ambiguity_chi2,
-                              designs_present=designs_present(list(targets)), variance_terms=terms)
+        signatures[e.name], signature_log = change(f"effect:{e.name}")
+        cands.append(Candidate(e.name, signature_log, coefficient_bounds(e), tuple(e.shows_in), e.meaning))
+    terms = noise_terms(stats_blocks, base_log if len(seeds) >= 2 else None)
+    report = linear_diagnosis(stats_blocks, residual_log, base_columns_log, cands, alpha=alpha, ambiguity_chi2=ambiguity_chi2,
+                              designs_present=designs_present(list(targets)), variance_terms=terms,
+                              raw=RawView(blocks, residual, base_columns, signatures))
     by_name = {e.name: e for e in effects}
     for row in report["candidates"]:
         e = by_name[row["effect"]]
@@ -534,6 +607,8 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     report["not_compared"] = {"missing_in_simulation": missing, "skipped": skipped_tests(list(targets))}
     report["simulations"] = len(scenes)
     report["noise"] = sorted({f"{b.test_id}.{b.quantity}: {b.noise_source}" for b in blocks})
+    report["statistics_units"] = (f"log: g(v) = asinh(v / (2 s0)), s0 = {LOG_FLOOR_FRACTION:g} of each block's scale "
+                                  "(t, t^2 drop and segments on relative errors; error tables in the quantities' units)")
     return report
 
 
@@ -552,7 +627,8 @@ def format_report(report: dict) -> str:
               f"on {report['dof_after_base_retune']} points; most significant residual segment: "
               + (f"{worst['test']} {worst['regime']} {worst['shape']} (t = {worst['t']:.1f}, {worst['dof']:.1f} dof, "
                  f"p corrected = {worst['p_corrected']:.2g})" if worst else "none"),
-              "Noise: " + "; ".join(t["source"] if isinstance(t, dict) else str(t) for t in report.get("noise_terms", [])), "",
+              "Noise: " + "; ".join(t["source"] if isinstance(t, dict) else str(t) for t in report.get("noise_terms", [])),
+              f"Statistics: {report.get('statistics_units', 'the quantities themselves')}", "",
               "Candidates, ranked by the chi2 each is expected to remove:",
               f"  {'effect':<26}{'t^2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'strength':>11}{'error now->after':>18}  fixes"]
     for row in report["candidates"]:
