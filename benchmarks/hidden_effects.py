@@ -9,9 +9,23 @@ cache between invocations (the model's runs are shared by every case and every i
 """
 
 import argparse
+import copy
 import json
 import sys
 from pathlib import Path
+
+
+def scaled_scene(particles: int | None) -> dict | None:
+    """The CI model with ``particles`` balls in a box scaled to keep its solid fraction (None: as it is)."""
+    from aerowarp.fit import selftest
+    if particles is None:
+        return None
+    raw = copy.deepcopy(selftest.CI_SCENE)
+    base = raw["structure"]
+    factor = (particles / base["particles"]) ** (1.0 / 3.0)
+    base["box_m"] = [edge * factor for edge in base["box_m"]]
+    base["particles"] = particles
+    return raw
 
 
 def main() -> int:
@@ -27,11 +41,14 @@ def main() -> int:
     parser.add_argument("--replicates", type=int, default=selftest.REPLICATES, help="replicate specimens per synthetic test")
     parser.add_argument("--model-seeds", type=int, default=selftest.MODEL_SEEDS, help="model structure seeds in the diagnosis")
     parser.add_argument("--cache", type=Path, default=None, help="run-cache folder kept between invocations")
+    parser.add_argument("--particles", type=int, default=None,
+                        help="specimen size [balls] (default: the CI model's 300; the box scales to keep the solid fraction)")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     effects = [e.strip() for e in args.effects.split(",")] if args.effects else None
     out = selftest.run_selftest(args.per_effect, args.null, args.outside, args.seed, effects, args.workers, args.executor,
-                                cache_folder=args.cache, model_seeds=args.model_seeds, replicates=args.replicates)
+                                cache_folder=args.cache, model_seeds=args.model_seeds, replicates=args.replicates,
+                                scene_raw=scaled_scene(args.particles))
     for r in out["cases"]:
         print(f"case {r['case']:2d} hidden={r['hidden'] or 'none':<26} strength={r['strength']:<8.3g} verdict={r['verdict']:<11} "
               f"named={r['named'] or '-':<26} {'OK ' if r['correct'] else 'BAD'} drop={r.get('error_drop', float('nan')):.2f} "
