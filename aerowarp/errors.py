@@ -17,3 +17,11 @@ class InputError(ValueError):
         self.fix = fix
         where = f"{self.source}: field '{field}'" if field else self.source
         super().__init__(f"{where}: {problem}. Fix: {fix}")
+
+
+def require_positive(value, name: str, source: str) -> float:
+    """``value`` as a float if it is finite and > 0, else an InputError naming ``name`` (SI units)."""
+    number = float(value)
+    if not (number > 0.0 and number != float("inf")):
+        raise InputError(source, name, f"must be a positive number, got {value!r}", f"give {name} in SI units")
+    return number

@@ -189,7 +189,6 @@ def residual_segments(blocks: Sequence[Block], whiten: Whitener, basis: np.ndarr
     along the segment's strain, each a fixed direction
     (the generalised least-squares contrast of that shape) with the part ``basis`` absorbs projected out."""
     sizes = [b.n for b in blocks]
-    offsets = np.concatenate([[0], np.cumsum(sizes)])
     out = []
     for k, block in enumerate(blocks):
         for label in np.unique(block.labels):

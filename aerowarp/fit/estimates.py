@@ -9,14 +9,9 @@ from __future__ import annotations
 
 import dataclasses
 
-from ..errors import InputError
+from ..errors import require_positive
 
-
-def _positive(value: float, name: str) -> float:
-    value = float(value)
-    if not value > 0.0:
-        raise InputError("aerowarp.fit.estimates", name, f"must be positive, got {value!r}", "pass a value in SI units")
-    return value
+_SOURCE = "aerowarp.fit.estimates"
 
 
 def ball_stiffness_from_modulus(modulus_pa: float, radius_m: float) -> float:
@@ -25,7 +20,7 @@ def ball_stiffness_from_modulus(modulus_pa: float, radius_m: float) -> float:
     ``modulus_pa``: the assembly's Young's modulus E [Pa]; ``radius_m``: the particle radius R [m].
     Thesis §6.3: E = 128 MPa, R = 35 nm give 17.9 N/m ("18 N/m").
     """
-    return 4.0 * _positive(radius_m, "radius_m") * _positive(modulus_pa, "modulus_pa")
+    return 4.0 * require_positive(radius_m, "radius_m", _SOURCE) * require_positive(modulus_pa, "modulus_pa", _SOURCE)
 
 
 def bond_normal_strength_from_tensile(tensile_strength_pa: float, radius_m: float) -> float:
@@ -33,7 +28,7 @@ def bond_normal_strength_from_tensile(tensile_strength_pa: float, radius_m: floa
 
     ``tensile_strength_pa``: the assembly's tensile strength σt [Pa]; ``radius_m``: R [m].
     """
-    return 4.0 * _positive(radius_m, "radius_m") ** 2 * _positive(tensile_strength_pa, "tensile_strength_pa")
+    return 4.0 * require_positive(radius_m, "radius_m", _SOURCE) ** 2 * require_positive(tensile_strength_pa, "tensile_strength_pa", _SOURCE)
 
 
 def parallel_bond_stiffness_from_modulus(bond_modulus_pa: float, bond_length_m: float) -> float:
@@ -42,7 +37,7 @@ def parallel_bond_stiffness_from_modulus(bond_modulus_pa: float, bond_length_m: 
     ``bond_modulus_pa``: the bond material's modulus E_p [Pa] (the thesis takes the measured modulus);
     ``bond_length_m``: the bond length L [m] between the two centres (thesis: 70 nm, 1.83e15 Pa/m).
     """
-    return _positive(bond_modulus_pa, "bond_modulus_pa") / _positive(bond_length_m, "bond_length_m")
+    return require_positive(bond_modulus_pa, "bond_modulus_pa", _SOURCE) / require_positive(bond_length_m, "bond_length_m", _SOURCE)
 
 
 def parallel_bond_strengths(strength_pa: float) -> tuple[float, float]:
@@ -50,7 +45,7 @@ def parallel_bond_strengths(strength_pa: float) -> tuple[float, float]:
 
     ``strength_pa``: the measured compressive strength S [Pa] (thesis: 190 MPa).
     """
-    s = _positive(strength_pa, "strength_pa")
+    s = require_positive(strength_pa, "strength_pa", _SOURCE)
     return s, s
 
 
@@ -72,7 +67,7 @@ def first_estimates(modulus_pa: float, strength_pa: float | None, radius_m: floa
     σc = τc = S from Eq. 4 when a strength is given; the contact-bond strength Sn from Eq. 2 when a
     tensile strength is given.
     """
-    length = bond_length_m if bond_length_m is not None else 2.0 * _positive(radius_m, "radius_m")
+    length = bond_length_m if bond_length_m is not None else 2.0 * require_positive(radius_m, "radius_m", _SOURCE)
     kn = ball_stiffness_from_modulus(modulus_pa, radius_m)
     kbar = parallel_bond_stiffness_from_modulus(modulus_pa, length)
     rows = [

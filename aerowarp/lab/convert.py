@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, require_positive
 
 STANDARD_GRAVITY_M_S2 = 9.80665
 """Standard gravity [m/s²]: one kilogram-force is this many newtons (thesis Table 5 loads in kg)."""
@@ -17,15 +17,9 @@ STANDARD_GRAVITY_M_S2 = 9.80665
 _SOURCE = "aerowarp.lab.convert"
 
 
-def _positive(value: float, name: str) -> float:
-    if not (np.isfinite(value) and value > 0):
-        raise InputError(_SOURCE, name, f"must be a positive number, got {value!r}", f"give {name} in SI units")
-    return float(value)
-
-
 def circle_area(diameter_m: float) -> float:
     """Cross-sectional area [m²] of a cylinder of diameter ``diameter_m`` [m]: π d² / 4."""
-    return float(np.pi * _positive(diameter_m, "diameter_m") ** 2 / 4.0)
+    return float(np.pi * require_positive(diameter_m, "diameter_m", _SOURCE) ** 2 / 4.0)
 
 
 def specimen_displacement(displacement_m, load_n, machine_compliance_m_per_n: float = 0.0) -> np.ndarray:
@@ -49,7 +43,7 @@ def compression_stress_strain(displacement_m, load_n, height_m: float, area_m2: 
 
     strain = (d − C·P) / h0,  stress = P / A0  (thesis §4.1).
     """
-    h = _positive(height_m, "height_m")
-    a = _positive(area_m2, "area_m2")
+    h = require_positive(height_m, "height_m", _SOURCE)
+    a = require_positive(area_m2, "area_m2", _SOURCE)
     d = specimen_displacement(displacement_m, load_n, machine_compliance_m_per_n)
     return d / h, np.asarray(load_n, dtype=float) / a

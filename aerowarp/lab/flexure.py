@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, require_positive
 from .compression import initial_modulus_fit
 from .convert import specimen_displacement
 
@@ -28,12 +28,6 @@ TIMOSHENKO_SHEAR_COEFFICIENT = 12.0 / 5.0
 _SOURCE = "aerowarp.lab.flexure"
 
 
-def _positive(value: float, name: str) -> float:
-    if not (np.isfinite(value) and value > 0):
-        raise InputError(_SOURCE, name, f"must be a positive number, got {value!r}", f"give {name} in SI units")
-    return float(value)
-
-
 def _poisson(nu: float) -> float:
     if not (np.isfinite(nu) and -1.0 < nu <= 0.5):
         raise InputError(_SOURCE, "poisson_ratio", f"must lie in (-1, 0.5], got {nu!r}",
@@ -43,20 +37,20 @@ def _poisson(nu: float) -> float:
 
 def second_moment_rectangle(width_m: float, thickness_m: float) -> float:
     """Area moment of inertia I = b h³ / 12 [m⁴] of a rectangle (bending about the width axis)."""
-    return _positive(width_m, "width_m") * _positive(thickness_m, "thickness_m") ** 3 / 12.0
+    return require_positive(width_m, "width_m", _SOURCE) * require_positive(thickness_m, "thickness_m", _SOURCE) ** 3 / 12.0
 
 
 def shear_correction(thickness_m: float, span_m: float, poisson_ratio: float,
                      shear_coefficient: float = THESIS_SHEAR_COEFFICIENT) -> float:
     """The bracket [1 + k(1+ν)(h/L)²] of Eq. 5 [1]: total over bending-only load-point deflection."""
-    ratio = _positive(thickness_m, "thickness_m") / _positive(span_m, "span_m")
+    ratio = require_positive(thickness_m, "thickness_m", _SOURCE) / require_positive(span_m, "span_m", _SOURCE)
     return 1.0 + shear_coefficient * (1.0 + _poisson(poisson_ratio)) * ratio ** 2
 
 
 def flexural_stress(load_n, span_m: float, width_m: float, thickness_m: float) -> np.ndarray:
     """Bottom-fibre stress at mid-span [Pa]: σ = M c / I with M = P L / 4, c = h / 2, i.e. 3PL/(2bh²)."""
-    moment = np.asarray(load_n, dtype=float) * _positive(span_m, "span_m") / 4.0
-    c = _positive(thickness_m, "thickness_m") / 2.0
+    moment = np.asarray(load_n, dtype=float) * require_positive(span_m, "span_m", _SOURCE) / 4.0
+    c = require_positive(thickness_m, "thickness_m", _SOURCE) / 2.0
     return moment * c / second_moment_rectangle(width_m, thickness_m)
 
 
@@ -69,7 +63,7 @@ def flexural_modulus_eq5(load_n, deflection_m, span_m: float, width_m: float, th
     p = np.asarray(load_n, dtype=float)
     delta = np.asarray(deflection_m, dtype=float)
     i = second_moment_rectangle(width_m, thickness_m)
-    span = _positive(span_m, "span_m")
+    span = require_positive(span_m, "span_m", _SOURCE)
     with np.errstate(divide="ignore", invalid="ignore"):
         e = p * span ** 3 / (48.0 * i * delta)
     e = e * shear_correction(thickness_m, span_m, poisson_ratio, shear_coefficient)
@@ -84,8 +78,8 @@ def bending_strain(deflection_m, span_m: float, thickness_m: float, poisson_rati
     ε = 6 h Δ_b / L². Hence σ/ε equals Eq. 5's E exactly.
     """
     delta = np.asarray(deflection_m, dtype=float)
-    span = _positive(span_m, "span_m")
-    h = _positive(thickness_m, "thickness_m")
+    span = require_positive(span_m, "span_m", _SOURCE)
+    h = require_positive(thickness_m, "thickness_m", _SOURCE)
     return 6.0 * h * delta / (span ** 2 * shear_correction(h, span, poisson_ratio, shear_coefficient))
 
 
