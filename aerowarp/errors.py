@@ -23,5 +23,5 @@ def require_positive(value, name: str, source: str) -> float:
     """``value`` as a float if it is finite and > 0, else an InputError naming ``name`` (SI units)."""
     number = float(value)
     if not (number > 0.0 and number != float("inf")):
-        raise InputError(source, name, f"must be a positive number, got {value!r}", f"give {name} in SI units")
+        raise InputError(source, name, f"must be positive, got {value!r}", f"give {name} as a positive number in SI units")
     return number
