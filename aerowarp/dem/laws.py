@@ -85,15 +85,18 @@ def linear_normal_force(kn: f64, overlap: f64, stiffening: f64, radius_sum: f64)
 
 
 @wp.func
+def cap_magnitude(v: vec3d, cap: f64) -> vec3d:
+    """``v`` scaled down to length ``cap`` when it is longer (a slip or rolling limit)."""
+    magnitude = wp.length(v)
+    if magnitude > cap and magnitude > f64(0.0):
+        return v * (cap / magnitude)
+    return v
+
+
+@wp.func
 def coulomb_shear_force(fs_rotated: vec3d, shear_increment: vec3d, ks: f64, friction: f64, fn: f64) -> vec3d:
     """Incremental shear force on B [N]: Fs - ks*dUs, then capped at friction*Fn (Coulomb slip)."""
-    fs = fs_rotated - ks * shear_increment
-    cap = friction * wp.max(fn, f64(0.0))
-    magnitude = wp.length(fs)
-    if magnitude > cap:
-        if magnitude > f64(0.0):
-            fs = fs * (cap / magnitude)
-    return fs
+    return cap_magnitude(fs_rotated - ks * shear_increment, friction * wp.max(fn, f64(0.0)))
 
 
 @wp.func
@@ -101,13 +104,8 @@ def rolling_resistance_moment(mr_rotated: vec3d, bend_increment: vec3d, ks: f64,
                               coefficient: f64, fn: f64) -> vec3d:
     """PFC rolling-resistance (rrlinear) moment on B [N m]: Mr - kr*dtheta_b, kr = ks*Rbar^2,
     capped at mu_r*Rbar*Fn; Rbar = R_A*R_B/(R_A+R_B). ``coefficient`` mu_r = 0 gives zero (null)."""
-    mr = mr_rotated - ks * radius_eff * radius_eff * bend_increment
-    cap = coefficient * radius_eff * wp.max(fn, f64(0.0))
-    magnitude = wp.length(mr)
-    if magnitude > cap:
-        if magnitude > f64(0.0):
-            mr = mr * (cap / magnitude)
-    return mr
+    return cap_magnitude(mr_rotated - ks * radius_eff * radius_eff * bend_increment,
+                         coefficient * radius_eff * wp.max(fn, f64(0.0)))
 
 
 @wp.func
