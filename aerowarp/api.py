@@ -16,6 +16,7 @@ from .effects.apply import apply_effects
 from .errors import InputError
 from .protocols.compression import StrainPath
 from .protocols.params import ProtocolParams
+from .protocols.quasi_static import QUASI_STATIC_LIMIT, loading_inertial_numbers
 from .protocols.run import RunOutput, run_protocol
 from .record.base import Recorder
 from .result import Result
@@ -77,6 +78,10 @@ def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, 
     spec = model.specimen
     speed = protocol.platen_speed(model.dt, spec.height_m)
     kinds = [e["kind"] for e in run.events]
+    radii = np.asarray(spec.radii, float)
+    inertial = loading_inertial_numbers(strain, stress, 2.0 * speed / spec.height_m, diameter_m=2.0 * float(np.mean(radii)),
+                                        density_kg_m3=float(np.sum(model.mass_np) / np.sum(4.0 / 3.0 * np.pi * radii ** 3)),
+                                        ramp_strain=protocol.ramp_strain, elastic_strain=ELASTIC_STRAIN)
     return {
         "modulus_pa": initial_modulus(strain, stress, max_strain=ELASTIC_STRAIN),
         "stress_at_40_pa": float(at40), "stress_at_77_pa": float(at77),
@@ -97,6 +102,7 @@ def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, 
         "main_component_particles": int(spec.main_component.sum()),
         "platen_speed_m_s": speed, "loading_strain_rate_per_s": 2.0 * speed / spec.height_m,
         "platen_step_m": speed * model.dt,
+        **inertial, "quasi_static": bool(all(v < QUASI_STATIC_LIMIT for v in inertial.values())),
         "strain_rate_per_s": protocol.strain_rate_per_s, "temperature_c": protocol.temperature_c,
         "device": model.device, "scene": dict(scene.raw),
     }

@@ -26,7 +26,7 @@ def analytic_task(payload: dict) -> dict:
     stress = structure["particles"] ** 3 * (1.0 + 0.01 * structure["seed"]) * strain
     s40, s77 = stress_at(strain, stress, [0.40, 0.77])
     return {"summary": {"modulus_pa": initial_modulus(strain, stress), "stress_at_40_pa": float(s40),
-                        "stress_at_77_pa": float(s77), "strength_pa": float(stress.max())},
+                        "stress_at_77_pa": float(s77), "strength_pa": float(stress.max()), "inertial_number_elastic": 1e-4},
             "curve": {"strain": strain.tolist(), "stress_pa": stress.tolist()}}
 
 

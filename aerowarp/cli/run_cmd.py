@@ -111,6 +111,7 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
 
 def run_run(args: argparse.Namespace) -> int:
     from ..api import scene_protocol, simulate
+    from ..protocols.quasi_static import quasi_static_warning
 
     scene = scene_from_args(args)
     structure = load_structure(args.structure) if args.structure is not None else None
@@ -126,4 +127,7 @@ def run_run(args: argparse.Namespace) -> int:
                 "bonds_broken", "detachments", "poisson_ratio", "particle_steps_per_s", "seconds")
         print(json.dumps({k: s.get(k) for k in keys}), file=sys.stdout)
         print(f"wrote {args.out}", file=sys.stderr)
+    warning = quasi_static_warning(result.summary)
+    if warning:
+        print(f"warning: {args.out}: {warning}", file=sys.stderr)
     return 0

@@ -58,6 +58,7 @@ FEATURES: dict[str, str] = {
     "stress_at_40_pa": "stress at 40 % strain [Pa]",
     "stress_at_77_pa": "stress at 77 % strain [Pa]",
     "strength_pa": "strength [Pa]",
+    "inertial_number_elastic": "inertial number up to 4 % strain [1]",
 }
 """The summary features tabulated per run, from the run's ``summary.json``."""
 
@@ -316,8 +317,9 @@ def slopes(runs: Sequence[Mapping], varies: Sequence[Vary], grid: bool = False) 
             positive = ok & (y > 0) & np.all(x > 0, axis=1)
             exponent = (_partial_slope(np.log(x[positive]), np.log(y[positive]), col)
                         if positive.sum() >= 2 and len(np.unique(x[positive][:, col])) >= 2 else float("nan"))
+            unit = FEATURES[feature].rsplit("[", 1)[1].rstrip("]")
             rows.append({"parameter": vary.name, "feature": feature, "slope": slope,
-                         "slope_unit": f"Pa per {vary.unit}" if vary.unit not in ("1", "-") else "Pa",
+                         "slope_unit": f"{unit} per {vary.unit}" if vary.unit not in ("1", "-") else unit,
                          "exponent": exponent, "runs": int(ok.sum())})
     return rows
 
