@@ -33,7 +33,7 @@ from .executor import Executor
 
 CI_SCENE = {
     "name": "hidden_effects_ci",
-    "description": "CI-size model for the hidden-effect self-test: 300 DLCA particles, weak bonds, slow platens",
+    "description": "CI-size model for the hidden-effect self-test: 300 DLCA particles, weak bonds, 5e-12 m platen steps (~500 m/s: an inertial test, see benchmarks/README.md, Diagnosis)",
     "structure": {"particles": 300, "box_m": [7.0e-8, 7.0e-8, 7.0e-8], "seed": 1},
     "material": {"bond_tensile_strength_pa": 5.0e6, "bond_shear_strength_pa": 5.0e6},
     "protocol": {"kind": "compression", "target_strain": 0.7, "log_rows": 200, "platen_step_m": 5.0e-12},

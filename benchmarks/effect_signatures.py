@@ -1,0 +1,126 @@
+"""Which effects can a test design detect at all? Signature against structure-seed scatter, per effect.
+
+Usage:  python benchmarks/effect_signatures.py [--particles 300] [--seeds 8] [--speed M_S] [--mass-scaling]
+        [--executor local] [--workers 2] [--cache DIR] [--json out.json]
+
+For the hidden-effect benchmark's model and design (aerowarp/fit/selftest.py: CI_SCENE, DESIGN) it runs the
+base model and every effect at its probe strength on the same ``--seeds`` structure seeds (common random
+numbers), and prints, per test and observable (stress in the diagnosis's log units, lateral strain,
+broken bonds), the ratio
+
+    detectability = RMS over the curve of the seed-mean change / RMS of the base model's seed-to-seed scatter.
+
+A ratio well below 1 means the effect moves one specimen's curve by less than another specimen would: it
+needs many replicates to be seen, whatever the statistics. A perturbation that only decorrelates the
+trajectories (DEM chaos) still shows about 1/sqrt(seeds) (the "chaos floor" printed), so read ratios near
+it as no signature. ``--speed`` and ``--mass-scaling`` change the loading, to see how the signatures
+depend on whether the test is quasi-static (the run summaries' inertial number is printed too).
+"""
+
+import argparse
+import copy
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+OBSERVABLES = ("stress_pa", "lateral_strain", "broken_bonds")
+
+
+def design_scene(particles: int, speed: float | None, mass_scaling: bool) -> dict:
+    """The CI model at ``particles`` balls (box scaled to keep the solid fraction), optionally another loading."""
+    from aerowarp.fit import selftest
+    raw = copy.deepcopy(selftest.CI_SCENE)
+    factor = (particles / raw["structure"]["particles"]) ** (1.0 / 3.0)
+    raw["structure"] |= {"particles": particles, "box_m": [edge * factor for edge in raw["structure"]["box_m"]]}
+    if speed is not None:
+        raw["protocol"].pop("platen_step_m", None)
+        raw["protocol"]["platen_speed_m_s"] = speed
+    if mass_scaling:
+        raw["material"]["mass_scaling"] = True
+    return raw
+
+
+def on_grid(record: dict, column: str, grid: np.ndarray) -> np.ndarray:
+    from aerowarp.fit.residuals import path_coordinate
+    x = path_coordinate(np.asarray(record["curve"]["strain"], float))
+    return np.interp(grid, x, np.asarray(record["curve"][column], float))
+
+
+def detectability(base: np.ndarray, changed: np.ndarray, column: str) -> float:
+    """RMS of the seed-mean change over RMS of the base seed scatter; rows are seeds, columns curve points."""
+    from aerowarp.fit.diagnose import LOG_FLOOR_FRACTION, log_transform
+    scale = float(np.max(np.abs(base.mean(axis=0)))) or 1.0
+    if column == "stress_pa":
+        base, changed = (log_transform(a, LOG_FLOOR_FRACTION * scale) for a in (base, changed))
+    else:
+        base, changed = base / scale, changed / scale
+    scatter = np.sqrt(np.mean(base.std(axis=0, ddof=1) ** 2))
+    return float(np.sqrt(np.mean((changed - base).mean(axis=0) ** 2)) / scatter) if scatter > 0 else float("nan")
+
+
+def main() -> int:
+    from aerowarp.effects.base import list_effects
+    from aerowarp.fit import selftest
+    from aerowarp.fit.cache import RunCache
+    from aerowarp.fit.compare import run_scenes
+    from aerowarp.fit.executor import Executor
+    from aerowarp.fit.residuals import path_coordinate
+
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--particles", type=int, default=300, help="specimen size [balls]")
+    parser.add_argument("--seeds", type=int, default=8, help="structure seeds (common to base and effects)")
+    parser.add_argument("--speed", type=float, default=None, help="platen speed [m/s] instead of the CI model's platen step")
+    parser.add_argument("--mass-scaling", action="store_true", help="PFC density scaling of the light balls")
+    parser.add_argument("--executor", choices=("auto", "serial", "local"), default="auto")
+    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--cache", type=Path, default=None, help="run-cache folder kept between invocations")
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args()
+
+    selftest._register_outside()
+    scene = selftest.model_scene(design_scene(args.particles, args.speed, args.mass_scaling))
+    effects = [e for e in list_effects()]
+    variants = [("base", {})] + [(e.name, {f"effects.{e.name}.{e.strength}": e.probe}) for e in effects]
+    seeds = [101 + k for k in range(args.seeds)]
+    keys, scenes = [], []
+    for seed in seeds:
+        for name, change in variants:
+            for test in selftest.DESIGN:
+                keys.append((seed, name, test["id"]))
+                scenes.append(scene.with_overrides(change | selftest._test_overrides(test) | {"structure.seed": seed}))
+    with Executor(backend=args.executor, workers=args.workers, cache=RunCache(args.cache) if args.cache else None) as executor:
+        records = dict(zip(keys, run_scenes(scenes, executor, desc="signatures")))
+
+    table: dict[str, dict[str, dict[str, float]]] = {}
+    inertial = {}
+    for test in selftest.DESIGN:
+        tid = test["id"]
+        lead = records[(seeds[0], "base", tid)]
+        grid = np.linspace(0.0, float(np.max(path_coordinate(np.asarray(lead["curve"]["strain"], float)))), 100)
+        inertial[tid] = float(np.median([records[(s, "base", tid)]["summary"].get("inertial_number_elastic", np.nan) for s in seeds]))
+        for column in OBSERVABLES:
+            base = np.array([on_grid(records[(s, "base", tid)], column, grid) for s in seeds])
+            for e in effects:
+                changed = np.array([on_grid(records[(s, e.name, tid)], column, grid) for s in seeds])
+                table.setdefault(e.name, {}).setdefault(tid, {})[column] = detectability(base, changed, column)
+
+    floor = 1.0 / np.sqrt(len(seeds))
+    print(f"{args.particles} particles, {len(seeds)} seeds, loading: "
+          f"{'speed %g m/s' % args.speed if args.speed else 'CI platen step'}{', mass scaling' if args.mass_scaling else ''}; "
+          f"median inertial number up to 4 %: " + ", ".join(f"{t} {v:.2g}" for t, v in inertial.items()))
+    print(f"detectability (signature / seed scatter); chaos floor ~{floor:.2f}")
+    header = f"{'effect':28s}" + "".join(f"{t['id'] + ':' + c.split('_')[0]:>20s}" for t in selftest.DESIGN for c in OBSERVABLES)
+    print(header)
+    for name, per_test in table.items():
+        print(f"{name:28s}" + "".join(f"{per_test[t['id']][c]:20.2f}" for t in selftest.DESIGN for c in OBSERVABLES))
+    if args.json:
+        args.json.write_text(json.dumps({"particles": args.particles, "seeds": len(seeds), "speed_m_s": args.speed,
+                                         "mass_scaling": args.mass_scaling, "chaos_floor": floor,
+                                         "inertial_number_elastic": inertial, "detectability": table}, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
