@@ -43,12 +43,15 @@ def main() -> int:
     parser.add_argument("--cache", type=Path, default=None, help="run-cache folder kept between invocations")
     parser.add_argument("--particles", type=int, default=None,
                         help="specimen size [balls] (default: the CI model's 300; the box scales to keep the solid fraction)")
+    parser.add_argument("--observables", default=",".join(selftest.OBSERVED), metavar="NAME,NAME",
+                        help="observables beside the stress in the synthetic curves ('' for stress only)")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     effects = [e.strip() for e in args.effects.split(",")] if args.effects else None
     out = selftest.run_selftest(args.per_effect, args.null, args.outside, args.seed, effects, args.workers, args.executor,
                                 cache_folder=args.cache, model_seeds=args.model_seeds, replicates=args.replicates,
-                                scene_raw=scaled_scene(args.particles))
+                                scene_raw=scaled_scene(args.particles),
+                                observed=tuple(o.strip() for o in args.observables.split(",") if o.strip()))
     for r in out["cases"]:
         print(f"case {r['case']:2d} hidden={r['hidden'] or 'none':<26} strength={r['strength']:<8.3g} verdict={r['verdict']:<11} "
               f"named={r['named'] or '-':<26} {'OK ' if r['correct'] else 'BAD'} drop={r.get('error_drop', float('nan')):.2f} "

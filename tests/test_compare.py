@@ -34,14 +34,20 @@ def test_a_scene_compared_with_its_own_simulation_has_zero_error(tmp_path):
     records = run_scenes([scene.with_overrides(_test_overrides(t)) for t in designs])
     for test, record in zip(designs, records):
         csv = tmp_path / f"{test['id']}.csv"
-        csv.write_text("strain,stress_pa\n" + "".join(f"{float(a)!r},{float(b)!r}\n"
-                                                      for a, b in zip(record["curve"]["strain"], record["curve"]["stress_pa"])))
+        names = ("strain", "stress_pa", "lateral_strain", "broken_bond_fraction")     # stress and two observables
+        csv.write_text(",".join(names) + "\n" + "".join(",".join(repr(float(v)) for v in row) + "\n"
+                                                       for row in zip(*(record["curve"][n] for n in names))))
         tests.append(f'[[test]]\nid = "{test["id"]}"\nkind = "{test["kind"]}"\nstrain_rate_per_s = {test["strain_rate_per_s"]}\n'
                      f'temperature_c = {test["temperature_c"]}\ncurve = "{csv.name}"\n')
     (tmp_path / "dataset.toml").write_text('name = "self"\n' + "\n".join(tests))
     targets = load_targets(tmp_path / "dataset.toml")
+    assert [b.quantity for b in targets[0].blocks] == ["stress_pa", "lateral_strain", "broken_bond_fraction"]
+    assert all(np.array_equal(b.labels, targets[0].blocks[0].labels) for b in targets[0].blocks)   # the stress's regimes
     comparison = compare(scene, targets)
-    assert comparison.error() < 1e-3          # only the resampling to 120 points remains
+    for block, residual in zip(comparison.blocks, comparison.residuals):
+        relative = float(np.sqrt(np.mean(residual ** 2)) / block.scale)
+        # only the resampling to 120 points remains (more of it on the step-like observables)
+        assert relative < (1e-3 if block.quantity == "stress_pa" else 0.05), (block.test_id, block.quantity, relative)
     assert {"elastic", "unloading"} <= set(comparison.errors()["regimes"])
     scene_file = tmp_path / "scene.toml"
     import tomli_w
@@ -49,6 +55,6 @@ def test_a_scene_compared_with_its_own_simulation_has_zero_error(tmp_path):
     assert main(["compare", str(scene_file), "--data", str(tmp_path / "dataset.toml"), "--out", str(tmp_path / "cmp"),
                  "--executor", "serial", "--no-cache", "--quiet"]) == 0
     report = json.loads((tmp_path / "cmp" / "compare.json").read_text())
-    assert report["error"] < 1e-3 and (tmp_path / "cmp" / "cyclic_rt.png").is_file()
+    assert report["error"] == pytest.approx(comparison.error()) and (tmp_path / "cmp" / "cyclic_rt.png").is_file()
     assert main(["compare", str(scene_file), "--data", str(tmp_path / "dataset.toml"), "--out", str(tmp_path / "cmp"),
                  "--executor", "serial", "--no-cache", "--quiet"]) == 2     # refuses to overwrite

@@ -274,7 +274,15 @@ def plot_target(path: Path, target: Target, blocks: Sequence[Block], predicted: 
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, gridspec_kw={"height_ratios": [3, 1.3]})
+    observed = [(b, p) for b, p in zip(blocks, predicted) if b.kind == "curve" and b.quantity != "stress_pa"]
+    fig, axes = plt.subplots(2 + len(observed), 1, figsize=(7, 6 + 1.6 * len(observed)), sharex=True,
+                             gridspec_kw={"height_ratios": [3, 1.3] + [1.3] * len(observed)})
+    top, bottom = axes[0], axes[1]
+    for ax, (block, p) in zip(axes[2:], observed):
+        ax.plot(block.strain, block.measured, "k.", ms=3)
+        ax.plot(record["curve"]["strain"], record["curve"][block.quantity], "C3-", lw=1.0)
+        ax.fill_between(block.strain, block.measured - block.sigma, block.measured + block.sigma, color="C0", alpha=0.2)
+        ax.set_ylabel(f"{block.quantity} [1]", fontsize=7)
     stress = next(((b, p) for b, p in zip(blocks, predicted) if b.quantity == "stress_pa" and b.kind == "curve"), None)
     if stress is not None and target.regimes is not None:
         block, p = stress
@@ -302,7 +310,7 @@ def plot_target(path: Path, target: Target, blocks: Sequence[Block], predicted: 
     top.set_title(f"{target.test_id} ({target.kind}; {conditions})", fontsize=9)
     top.set_ylabel("stress [MPa]")
     bottom.set_ylabel("measured - sim [MPa]")
-    bottom.set_xlabel("strain [1]")
+    axes[-1].set_xlabel("strain [1]")
     top.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -134,6 +134,9 @@ def correlated_noise(rng, x: np.ndarray, amplitude: float, length: float) -> np.
 
 REPLICATES = 10
 """Replicate specimens (structure seeds) per synthetic test."""
+OBSERVED = ("lateral_strain", "broken_bond_fraction")
+"""Observables written beside the stress in every synthetic curve (aerowarp.lab.dataset.OBSERVABLE_COLUMNS):
+the lateral strain and the acoustic-emission proxy of broken bonds; () for stress-only data."""
 MODEL_SEEDS = 8
 """Structure seeds of the model in the diagnosis (their scatter is part of the noise)."""
 ADD_EFFECT_SEEDS = 4
@@ -141,8 +144,9 @@ ADD_EFFECT_SEEDS = 4
 
 
 def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = REPLICATES, noise_rel: float = 0.02,
-                  noise_corr: float = 0.03, points: int = 100) -> Path:
-    """Simulate the case's data (hidden effect on, data seeds) and write ``dataset.toml`` + curve CSVs."""
+                  noise_corr: float = 0.03, points: int = 100, observed: tuple[str, ...] = OBSERVED) -> Path:
+    """Simulate the case's data (hidden effect on, data seeds) and write ``dataset.toml`` + curve CSVs: stress
+    and each ``observed`` column, each with correlated noise of ``noise_rel`` of its own scale."""
     import tomli_w
     from .compare import run_scenes
     from .residuals import path_coordinate
@@ -157,15 +161,20 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
     rng = np.random.default_rng(case.data_seed)
     tests = []
     for (test, r), record in zip(names, records):
-        e, s = np.asarray(record["curve"]["strain"]), np.asarray(record["curve"]["stress_pa"])
+        e = np.asarray(record["curve"]["strain"])
         x = path_coordinate(e)
         # the strain reversals stay exact, so every case's cyclic test has the same turning strains (shared model runs)
         from ..lab.cyclic import turning_points
         grid = np.union1d(np.linspace(x[0], x[-1], points), x[turning_points(e)])
-        e, s = np.interp(grid, x, e), np.interp(grid, x, s)
-        s = s + correlated_noise(rng, grid, noise_rel * float(np.max(np.abs(s))), noise_corr)
+        columns = {"strain": np.interp(grid, x, e)}
+        for name in ("stress_pa", *observed):
+            values = np.interp(grid, x, np.asarray(record["curve"][name], float))
+            columns[name] = values + correlated_noise(rng, grid, noise_rel * float(np.max(np.abs(values))), noise_corr)
+        if "broken_bond_fraction" in columns:
+            columns["broken_bond_fraction"] = np.clip(columns["broken_bond_fraction"], 0.0, 1.0)
         csv = folder / f"{test['id']}_r{r}.csv"
-        csv.write_text("strain,stress_pa\n" + "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in zip(e, s)))
+        rows = zip(*columns.values())
+        csv.write_text(",".join(columns) + "\n" + "".join(",".join(repr(float(v)) for v in row) + "\n" for row in rows))
         entry = {"id": f"{test['id']}_r{r}", "kind": test["kind"], "strain_rate_per_s": test["strain_rate_per_s"],
                  "temperature_c": test["temperature_c"], "curve": csv.name}
         if r > 0:
@@ -181,13 +190,13 @@ def _strength_name(name: str) -> str:
 
 
 def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
-             replicates: int = REPLICATES) -> dict:
+             replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED) -> dict:
     """Make the case's data, diagnose, and add the named effect; the outcome as a dict."""
     from .add_effect import add_effect
     from .compare import load_targets
     from .diagnose import diagnose
     started = time.perf_counter()
-    dataset = write_dataset(folder / f"case_{case.index:02d}", case, scene, executor, replicates=replicates)
+    dataset = write_dataset(folder / f"case_{case.index:02d}", case, scene, executor, replicates=replicates, observed=observed)
     targets = load_targets(dataset)
     candidates = [e.name for e in list_effects() if e.name != OUTSIDE]
     report = diagnose(scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds)
@@ -217,14 +226,14 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
     return out
 
 
-def outside_regime(scene, executor, folder: Path) -> str | None:
+def outside_regime(scene, executor, folder: Path, observed: tuple[str, ...] = OBSERVED) -> str | None:
     """The regime where the outside effect's signature, base parameters projected out, is largest (the 'right' regime)."""
     from .compare import load_targets
     from .diagnose import DEFAULT_BASE_PARAMETERS, DEFAULT_BASE_STEP, _get_path, orthonormal_basis, project_out
     from .compare import predictions, run_scenes, scenes_for_targets
     from .residuals import Whitener
     case = Case(-1, None, 0.0, data_seed=999)
-    targets = load_targets(write_dataset(folder / "outside_reference", case, scene, executor))
+    targets = load_targets(write_dataset(folder / "outside_reference", case, scene, executor, observed=observed))
     sims = [t for t in targets if t.blocks]
     variants = [{}] + [{p: _get_path(scene, p) * (1 + DEFAULT_BASE_STEP)} for p in DEFAULT_BASE_PARAMETERS]
     variants.append({f"effects.{OUTSIDE}.softening": outside_effect().probe})
@@ -276,7 +285,8 @@ def summarize(results: list[dict], right_regime: str | None = None) -> dict:
 
 def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: int = 0, effects=None, workers: int | None = None,
                  backend: str = "auto", cache_folder: Path | None = None, folder: Path | None = None, progress: bool = True,
-                 scene_raw: dict | None = None, model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES) -> dict:
+                 scene_raw: dict | None = None, model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES,
+                 observed: tuple[str, ...] = OBSERVED) -> dict:
     """The whole self-test; returns {"cases": [...], "summary": {...}, "seconds": ...}."""
     _register_outside()
     scene = model_scene(scene_raw)
@@ -288,9 +298,10 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
         with Executor(backend=backend, workers=workers, cache=cache, progress=progress) as executor:
             results = []
             for case in cases:
-                results.append(run_case(case, scene, executor, base, model_seeds=model_seeds, replicates=replicates))
+                results.append(run_case(case, scene, executor, base, model_seeds=model_seeds, replicates=replicates,
+                                        observed=observed))
                 if progress:
                     r = results[-1]
                     print(f"case {r['case']}: hidden {r['hidden']}, {r['verdict_text']}, drop {r.get('error_drop')}", file=sys.stderr, flush=True)
-            right = outside_regime(scene, executor, base) if outside else None
+            right = outside_regime(scene, executor, base, observed) if outside else None
     return {"cases": results, "summary": summarize(results, right), "seconds": time.perf_counter() - started}

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..lab.compression import THESIS_LINEAR_BOUND
+from ..lab.dataset import OBSERVABLE_COLUMNS
 from .regimes import Regimes, detect_regimes
 from .residuals import Block, correlation_length_from_deviations, path_coordinate, shift_fraction_from_deviations, smooth_positive
 
@@ -82,11 +83,14 @@ def _resample(strain: np.ndarray, stress: np.ndarray, max_points: int) -> tuple[
     return grid, np.interp(grid, x, strain), np.interp(grid, x, stress)
 
 
-def _stress_block(target_id, curves, noise: NoiseModel, labels_from) -> tuple[Block, Regimes, tuple]:
-    lead_strain, lead_stress = curves[0]
-    x, strain, stress_lead = _resample(lead_strain, lead_stress, noise.max_points)
+def _curve_block(target_id, quantity: str, curves, noise: NoiseModel, labels=None) -> tuple[Block, Regimes | None, tuple]:
+    """One curve block (``quantity`` along the path coordinate of the lead curve) from one or more replicate
+    (strain, values) records: their mean, and the noise from their spread or the stated ``noise``. The regimes
+    are detected from this curve unless ``labels`` (the stress curve's, on the same rows) are given."""
+    lead_strain, lead_values = curves[0]
+    x, strain, values_lead = _resample(lead_strain, lead_values, noise.max_points)
     if len(curves) > 1:
-        stack = np.vstack([np.interp(x, path_coordinate(e), s) for e, s in curves])
+        stack = np.vstack([np.interp(x, path_coordinate(e), v) for e, v in curves])
         mean = stack.mean(axis=0)
         std = stack.std(axis=0, ddof=1)
         scale = float(np.max(np.abs(mean)))
@@ -99,15 +103,16 @@ def _stress_block(target_id, curves, noise: NoiseModel, labels_from) -> tuple[Bl
         source = f"{n} replicates (level-shift share {shift:.2f}, correlation length {corr:.3g})"
         deviations, data_sigma = stack - mean, None
     else:
-        mean = stress_lead
+        mean = values_lead
         scale = float(np.max(np.abs(mean)))
         sigma = noise.noise_rel * np.maximum(np.abs(mean), 0.05 * scale) * math.sqrt(1.0 + noise.model_noise_factor)
         corr = noise.noise_corr_strain
         shift = 0.0
-        source = f"stated: {noise.noise_rel:g} of the stress, correlated over {noise.noise_corr_strain:g} strain"
+        source = f"stated: {noise.noise_rel:g} of the {quantity}, correlated over {noise.noise_corr_strain:g} strain"
         deviations, data_sigma = None, sigma / math.sqrt(1.0 + noise.model_noise_factor)
-    regimes = detect_regimes(strain, mean)
-    block = Block(target_id, "stress_pa", "curve", x, strain, mean, sigma, float(corr), regimes.labels, scale, source, shift,
+    regimes = detect_regimes(strain, mean) if labels is None else None
+    block = Block(target_id, quantity, "curve", x, strain, mean, sigma, float(corr),
+                  regimes.labels if regimes is not None else labels, scale, source, shift,
                   replicate_deviations=deviations, data_sigma=data_sigma)
     return block, regimes, (strain, mean)
 
@@ -164,9 +169,14 @@ def build_targets(dataset, noise: NoiseModel = NoiseModel(), tests: list[str] | 
         max_strain = 0.0
         turning: tuple = ()
         if curves:
-            block, regimes, curve = _stress_block(lead.id, [(np.asarray(e, float), np.asarray(s, float)) for e, s in curves],
-                                                  noise, None)
+            block, regimes, curve = _curve_block(lead.id, "stress_pa", [(np.asarray(e, float), np.asarray(s, float))
+                                                                        for e, s in curves], noise)
             blocks.append(block)
+            with_curves = [t for t in group if t.curve is not None]
+            for name in OBSERVABLE_COLUMNS:
+                if all(name in t.observables for t in with_curves):
+                    blocks.append(_curve_block(lead.id, name, [(np.asarray(t.curve[0], float), np.asarray(t.observables[name], float))
+                                                               for t in with_curves], noise, labels=block.labels)[0])
             max_strain = float(np.max(curve[0]))
             if lead.kind == "cyclic_compression":
                 turning = _turning_strains(np.asarray(curves[0][0], float))

@@ -63,8 +63,15 @@ ANALYSIS_KEYS = {
                           "(default 0.04 in compression as in the thesis, auto in flexure)",
 }
 
-CURVE_COLUMNS = ("strain", "stress_pa", "displacement_m", "load_n", "time_s")
-_COLUMN_STEMS = ("strain", "stress", "displacement", "load", "time")
+OBSERVABLE_COLUMNS = {
+    "lateral_strain": "lateral (radial) strain of the specimen [1], expansion positive (Poisson ratio 0.18, §6.1)",
+    "broken_bond_fraction": "cumulative fraction [1] of the interparticle bonds broken (acoustic-emission count over "
+                            "its total at failure; Hazzard & Young 2000 compare bond breaks with AE events)",
+}
+"""Optional columns of a compression curve CSV: observables measured along the same rows, compared by
+``aerowarp compare`` with the simulation's columns of the same name."""
+CURVE_COLUMNS = ("strain", "stress_pa", "displacement_m", "load_n", "time_s", *OBSERVABLE_COLUMNS)
+_COLUMN_STEMS = ("strain", "stress", "displacement", "load", "time", "lateral", "broken")
 
 FEATURE_TABLE_KEYS = ("mean", "std", "n", "values", "source", "note")
 
@@ -114,6 +121,7 @@ class MeasuredTest:
     same_as: str | None = None
     modulus_max_strain: float | None | str = "default"
     line: int = 0
+    observables: dict[str, np.ndarray] = field(default_factory=dict)   # OBSERVABLE_COLUMNS along the curve's rows
 
     @property
     def area_m2(self) -> float | None:
@@ -387,6 +395,19 @@ def _read_csv(path: Path, kind: str, where: _Where) -> dict[str, np.ndarray]:
     return columns
 
 
+def _observables(columns: dict[str, np.ndarray], kind: str, path: Path) -> dict[str, np.ndarray]:
+    """The curve's optional observable columns (compression kinds only); a bond fraction must lie in [0, 1]."""
+    found = {name: columns[name] for name in OBSERVABLE_COLUMNS if name in columns}
+    if found and kind not in ("compression", "cyclic_compression"):
+        raise InputError(str(path), next(iter(found)), f"is an observable of compression curves, not of a {kind} test",
+                         "remove the column, or declare the test's kind as compression")
+    fraction = found.get("broken_bond_fraction")
+    if fraction is not None and (fraction.min() < 0.0 or fraction.max() > 1.0):
+        raise InputError(str(path), "broken_bond_fraction", f"leaves [0, 1] (from {fraction.min():g} to {fraction.max():g})",
+                         "give the cumulative fraction of bonds broken, between 0 and 1")
+    return found
+
+
 def _curve(columns: dict[str, np.ndarray], kind: str, specimen: dict[str, float], where: _Where):
     if "strain" in columns:
         return columns["strain"], columns["stress_pa"], None
@@ -461,17 +482,19 @@ def _test(table: Any, index: int, folder: Path, where: _Where, default_source: s
     if "density_kg_m3" not in conditions and "density_kg_m3" in features:
         conditions["density_kg_m3"] = features["density_kg_m3"].mean
     curve = raw = curve_path = None
+    observables: dict[str, np.ndarray] = {}
     if "curve" in text:
         csv_path = (folder / text["curve"]).resolve()
         columns = _read_csv(csv_path, text["kind"], where)
         strain, stress, raw = _curve(columns, text["kind"], specimen, where)
         curve, curve_path = (strain, stress), str(csv_path)
+        observables = _observables(columns, text["kind"], csv_path)
     if curve is None and not features and "note" not in text and "same_as" not in text:
         raise where.error("features", "the test gives no data", 'add curve = "file.csv", features = {...}, '
                           'or at least a note = "..." with what the source says')
     return MeasuredTest(text["id"], text["kind"], conditions, specimen, features, curve, raw, curve_path,
                         text.get("material", default_material), source, text.get("note", ""), text.get("same_as"),
-                        bound, where.lines.of("test", index))
+                        bound, where.lines.of("test", index), observables)
 
 
 def _ids(value: Any, where: _Where, key: str, known: set[str]) -> tuple[str, ...]:

@@ -20,7 +20,7 @@ from ..record.base import DETACHED, BondBreak, Detachment, Frame, Recorder
 from .compression import StrainPath
 
 CURVE_COLUMNS = ("step", "time_s", "strain", "stress_pa", "stress_bottom_pa", "stress_top_pa", "intact_bonds",
-                 "broken_bonds", "contacts", "kinetic_energy_j", "lateral_strain", "platen_gap_m")
+                 "broken_bonds", "broken_bond_fraction", "contacts", "kinetic_energy_j", "lateral_strain", "platen_gap_m")
 BLOW_UP_MOVE = 0.5     # a ball moving more than this fraction of its radius in one step means the run is unstable
 
 
@@ -130,7 +130,8 @@ class CurveLogger:
         return {"step": step, "time_s": step * solver.model.dt, "strain": (self.h0 - gap) / self.h0,
                 "stress_pa": 0.5 * (platen[P_F_BOTTOM] + platen[P_F_TOP]) / self.area,
                 "stress_bottom_pa": platen[P_F_BOTTOM] / self.area, "stress_top_pa": platen[P_F_TOP] / self.area,
-                "intact_bonds": self.bonds0 - broken, "broken_bonds": broken, "contacts": int(counters[C_CONTACTS]),
+                "intact_bonds": self.bonds0 - broken, "broken_bonds": broken,
+                "broken_bond_fraction": broken / self.bonds0 if self.bonds0 else 0.0, "contacts": int(counters[C_CONTACTS]),
                 "kinetic_energy_j": obs[0] + obs[1],
                 "lateral_strain": np.nan if self.periodic else rg / self.rg0 - 1.0,
                 "platen_gap_m": gap, "_max_move": obs[6], "_non_finite": obs[7]}
