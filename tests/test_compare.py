@@ -58,3 +58,16 @@ def test_a_scene_compared_with_its_own_simulation_has_zero_error(tmp_path):
     assert report["error"] == pytest.approx(comparison.error()) and (tmp_path / "cmp" / "cyclic_rt.png").is_file()
     assert main(["compare", str(scene_file), "--data", str(tmp_path / "dataset.toml"), "--out", str(tmp_path / "cmp"),
                  "--executor", "serial", "--no-cache", "--quiet"]) == 2     # refuses to overwrite
+
+
+def test_an_observable_that_stays_zero_keeps_a_finite_noise(tmp_path):
+    """No acoustic event in any replicate (a fraction of 0 throughout) is data, not a division by zero."""
+    strain = np.linspace(0.0, 0.3, 40)
+    for r, gain in enumerate((1.0, 1.1)):
+        rows = "".join(f"{e!r},{gain * 1e7 * e!r},0.0\n" for e in strain.tolist())
+        (tmp_path / f"r{r}.csv").write_text("strain,stress_pa,broken_bond_fraction\n" + rows)
+    (tmp_path / "dataset.toml").write_text(
+        'name = "zero"\n' + "".join(f'[[test]]\nid = "r{r}"\nkind = "compression"\ncurve = "r{r}.csv"\n'
+                                    + ('same_as = "r0"\n' if r else "") for r in range(2)))
+    block = next(b for b in load_targets(tmp_path / "dataset.toml")[0].blocks if b.quantity == "broken_bond_fraction")
+    assert np.all(np.isfinite(block.sigma)) and np.all(block.sigma > 0) and block.scale > 0

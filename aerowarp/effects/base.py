@@ -96,11 +96,19 @@ class Effect:
 
     @property
     def strength_bounds(self) -> tuple[float, float]:
-        """(lower, upper) bounds of the strength, from its declared ``ge``/``gt``/``le``/``lt``."""
+        """(lower, upper) bounds of the strength, from its declared ``ge``/``gt``/``le``/``lt``: a closed interval
+        of valid values, an open bound (``gt``, ``lt``) moved 1 % of the way towards the null value."""
         meta = self.strength_field.metadata
-        low = meta.get("ge") if meta.get("ge") is not None else meta.get("gt")
-        high = meta.get("le") if meta.get("le") is not None else meta.get("lt")
-        return (float("-inf") if low is None else float(low), float("inf") if high is None else float(high))
+
+        def bound(closed, open_, infinite):
+            if meta.get(closed) is not None:
+                return float(meta[closed])
+            if meta.get(open_) is not None:
+                edge = float(meta[open_])
+                return edge + 0.01 * (self.null - edge)
+            return infinite
+
+        return bound("ge", "gt", float("-inf")), bound("le", "lt", float("inf"))
 
     @property
     def unit(self) -> str:

@@ -45,6 +45,8 @@ class AddEffectOutcome:
                             for k in before["tests"]},
                 "by_regime": {k: {"before": before["regimes"][k]["relative_rms"], "after": after["regimes"].get(k, {}).get("relative_rms")}
                               for k in before["regimes"]},
+                "by_observable": {k: {"before": before["observables"][k]["relative_rms"],
+                                      "after": after["observables"].get(k, {}).get("relative_rms")} for k in before["observables"]},
                 "evaluations": self.evaluations}
 
     def text(self) -> str:
@@ -52,7 +54,7 @@ class AddEffectOutcome:
         s = self.summary()
         lines = [f"{self.effect}: {self.strength_parameter} = {self.strength:.4g}"
                  + (f"; re-tuned {', '.join(f'{k} = {v:.4g}' for k, v in self.base_changes.items())}" if self.base_changes else "")]
-        for key, title in (("by_test", "test"), ("by_regime", "regime")):
+        for key, title in (("by_test", "test"), ("by_regime", "regime"), ("by_observable", "observable")):
             for name, e in s[key].items():
                 after = e["after"]
                 lines.append(f"  {title} {name}: error fell from {e['before']:.3f} to {after:.3f}" if after is not None and after <= e["before"]

@@ -214,9 +214,11 @@ class Comparison:
                           "regimes": target.regimes.summary() if target.regimes else {},
                           "error": errors["tests"].get(target.test_id)})
         return {"scene": self.scene.source, "error": self.error(), "tests": tests,
-                "by_regime": errors["regimes"], "by_test": errors["tests"], "features": self.features(),
+                "by_regime": errors["regimes"], "by_test": errors["tests"], "by_observable": errors["observables"],
+                "features": self.features(),
                 "not_compared": {"missing_in_simulation": self.missing, "skipped": self.skipped},
-                "definition": "relative_rms: RMS(measured - simulated) / max|measured| per test or regime; "
+                "definition": "relative_rms: RMS(measured - simulated) / max|measured| per test or regime (stress curves and "
+                              "features) and per observable curve (by_observable); "
                               "chi2_per_point: mean ((measured - simulated)/sigma)^2; error: mean over tests of relative_rms"}
 
 
@@ -348,10 +350,10 @@ def _json_default(value):
 
 
 def error_table(errors: Mapping[str, Any]) -> str:
-    """A readable table of relative RMS errors by test and by regime."""
+    """A readable table of relative RMS errors by test, by regime and by observable."""
     lines = [f"{'where':<34}{'rel. RMS':>10}{'chi2/pt':>10}{'points':>8}"]
-    for title, key in (("test", "tests"), ("regime", "regimes")):
-        for name, e in sorted(errors[key].items()):
+    for title, key in (("test", "tests"), ("regime", "regimes"), ("observable", "observables")):
+        for name, e in sorted(errors.get(key, {}).items()):
             lines.append(f"{title + ' ' + name:<34}{e['relative_rms']:>10.3f}{e['chi2_per_point']:>10.2f}{e['points']:>8d}")
     return "\n".join(lines)
 

@@ -101,14 +101,29 @@ def drop_p_value(drop: float, bounds: tuple[float, float]) -> float:
     return 0.5 * p if one_sided else p
 
 
+def is_observable_curve(block: Block) -> bool:
+    """A curve of an observable beside the stress (lateral strain, broken-bond fraction)."""
+    return block.kind == "curve" and block.quantity != "stress_pa"
+
+
 def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> dict:
     """Per test and per regime: relative RMS error [1] (RMS residual / block scale), chi^2 per point and
-    excess chi^2 (sum of (r/sigma)^2 - 1), from the unwhitened residuals."""
+    excess chi^2 (sum of (r/sigma)^2 - 1), from the unwhitened residuals, over the stress curves and the
+    features; the observable curves get the same measures per quantity ("observables") instead, so the
+    headline error stays a stress error and is comparable with or without them."""
     by_test: dict = {}
     by_regime: dict = {}
+    by_observable: dict = {}
     for block, r in zip(blocks, residuals):
         r = np.asarray(r, float)
         normalized = r / block.sigma
+        if is_observable_curve(block):
+            entry = by_observable.setdefault(block.quantity, {"sum_rel2": 0.0, "n": 0, "chi2": 0.0, "tests": set()})
+            entry["sum_rel2"] += float(np.sum((r / block.scale if block.scale > 0 else r) ** 2))
+            entry["n"] += block.n
+            entry["chi2"] += float(np.sum(normalized ** 2))
+            entry["tests"].add(block.test_id)
+            continue
         test = by_test.setdefault(block.test_id, {"sum_rel2": 0.0, "n": 0, "chi2": 0.0})
         rel = r / block.scale if block.scale > 0 else r
         test["sum_rel2"] += float(np.sum(rel ** 2))
@@ -130,7 +145,8 @@ def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> d
             out["tests"] = sorted(entry["tests"])
         return out
 
-    return {"tests": {k: finish(v) for k, v in by_test.items()}, "regimes": {k: finish(v) for k, v in by_regime.items()}}
+    return {"tests": {k: finish(v) for k, v in by_test.items()}, "regimes": {k: finish(v) for k, v in by_regime.items()},
+            "observables": {k: finish(v) for k, v in by_observable.items()}}
 
 
 def overall_error(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> float:

@@ -36,6 +36,9 @@ OBSERVABLE_FEATURES = {
 }
 """Measured feature -> the simulated curve column (at ``applied_strain``) or summary key it is compared with."""
 FEATURE_REGIME = {"modulus_pa": "elastic"}
+RESOLUTION = {"lateral_strain": 1e-4, "broken_bond_fraction": 1e-3}
+"""Smallest meaningful value [1] of an observable curve: the floor of its scale and of its replicate spread,
+so that a curve that stays at zero (no acoustic events in any replicate) still has a finite noise."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,12 +92,13 @@ def _curve_block(target_id, quantity: str, curves, noise: NoiseModel, labels=Non
     are detected from this curve unless ``labels`` (the stress curve's, on the same rows) are given."""
     lead_strain, lead_values = curves[0]
     x, strain, values_lead = _resample(lead_strain, lead_values, noise.max_points)
+    floor = RESOLUTION.get(quantity, 0.0)
     if len(curves) > 1:
         stack = np.vstack([np.interp(x, path_coordinate(e), v) for e, v in curves])
         mean = stack.mean(axis=0)
         std = stack.std(axis=0, ddof=1)
-        scale = float(np.max(np.abs(mean)))
-        std = smooth_positive(std, 1e-3 * scale)
+        scale = max(float(np.max(np.abs(mean))), 10.0 * floor)
+        std = smooth_positive(std, max(1e-3 * scale, floor))
         n = len(curves)
         sigma = std * math.sqrt(1.0 / n + noise.model_noise_factor)
         normalised = (stack - mean) / std
@@ -104,7 +108,7 @@ def _curve_block(target_id, quantity: str, curves, noise: NoiseModel, labels=Non
         deviations, data_sigma = stack - mean, None
     else:
         mean = values_lead
-        scale = float(np.max(np.abs(mean)))
+        scale = max(float(np.max(np.abs(mean))), 10.0 * floor)
         sigma = noise.noise_rel * np.maximum(np.abs(mean), 0.05 * scale) * math.sqrt(1.0 + noise.model_noise_factor)
         corr = noise.noise_corr_strain
         shift = 0.0
