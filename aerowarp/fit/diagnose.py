@@ -114,28 +114,28 @@ def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> d
     by_test: dict = {}
     by_regime: dict = {}
     by_observable: dict = {}
+
+    def add(entry: dict, rel: np.ndarray, normalized: np.ndarray, test_id: str | None = None) -> None:
+        entry["sum_rel2"] += float(np.sum(rel ** 2))
+        entry["n"] += int(rel.size)
+        entry["chi2"] += float(np.sum(normalized ** 2))
+        if test_id is not None:
+            entry.setdefault("tests", set()).add(test_id)
+
+    def empty() -> dict:
+        return {"sum_rel2": 0.0, "n": 0, "chi2": 0.0}
+
     for block, r in zip(blocks, residuals):
         r = np.asarray(r, float)
         normalized = r / block.sigma
-        if is_observable_curve(block):
-            entry = by_observable.setdefault(block.quantity, {"sum_rel2": 0.0, "n": 0, "chi2": 0.0, "tests": set()})
-            entry["sum_rel2"] += float(np.sum((r / block.scale if block.scale > 0 else r) ** 2))
-            entry["n"] += block.n
-            entry["chi2"] += float(np.sum(normalized ** 2))
-            entry["tests"].add(block.test_id)
-            continue
-        test = by_test.setdefault(block.test_id, {"sum_rel2": 0.0, "n": 0, "chi2": 0.0})
         rel = r / block.scale if block.scale > 0 else r
-        test["sum_rel2"] += float(np.sum(rel ** 2))
-        test["n"] += block.n
-        test["chi2"] += float(np.sum(normalized ** 2))
+        if is_observable_curve(block):
+            add(by_observable.setdefault(block.quantity, empty()), rel, normalized, block.test_id)
+            continue
+        add(by_test.setdefault(block.test_id, empty()), rel, normalized)
         for label in np.unique(block.labels):
             mask = block.labels == label
-            regime = by_regime.setdefault(str(label), {"sum_rel2": 0.0, "n": 0, "chi2": 0.0, "tests": set()})
-            regime["sum_rel2"] += float(np.sum(rel[mask] ** 2))
-            regime["n"] += int(mask.sum())
-            regime["chi2"] += float(np.sum(normalized[mask] ** 2))
-            regime["tests"].add(block.test_id)
+            add(by_regime.setdefault(str(label), empty()), rel[mask], normalized[mask], block.test_id)
 
     def finish(entry):
         n = max(entry["n"], 1)
