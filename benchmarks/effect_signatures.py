@@ -18,7 +18,6 @@ depend on whether the test is quasi-static (the run summaries' inertial number i
 """
 
 import argparse
-import copy
 import json
 import sys
 from pathlib import Path
@@ -26,20 +25,6 @@ from pathlib import Path
 import numpy as np
 
 OBSERVABLES = ("stress_pa", "lateral_strain", "broken_bonds")
-
-
-def design_scene(particles: int, speed: float | None, mass_scaling: bool) -> dict:
-    """The CI model at ``particles`` balls (box scaled to keep the solid fraction), optionally another loading."""
-    from aerowarp.fit import selftest
-    raw = copy.deepcopy(selftest.CI_SCENE)
-    factor = (particles / raw["structure"]["particles"]) ** (1.0 / 3.0)
-    raw["structure"] |= {"particles": particles, "box_m": [edge * factor for edge in raw["structure"]["box_m"]]}
-    if speed is not None:
-        raw["protocol"].pop("platen_step_m", None)
-        raw["protocol"]["platen_speed_m_s"] = speed
-    if mass_scaling:
-        raw["material"]["mass_scaling"] = True
-    return raw
 
 
 def on_grid(record: dict, column: str, grid: np.ndarray) -> np.ndarray:
@@ -80,7 +65,7 @@ def main() -> int:
     args = parser.parse_args()
 
     selftest._register_outside()
-    scene = selftest.model_scene(design_scene(args.particles, args.speed, args.mass_scaling))
+    scene = selftest.model_scene(selftest.ci_scene(args.particles, args.speed, args.mass_scaling))
     effects = [e for e in list_effects()]
     variants = [("base", {})] + [(e.name, {f"effects.{e.name}.{e.strength}": e.probe}) for e in effects]
     seeds = [101 + k for k in range(args.seeds)]

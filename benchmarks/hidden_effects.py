@@ -9,23 +9,9 @@ cache between invocations (the model's runs are shared by every case and every i
 """
 
 import argparse
-import copy
 import json
 import sys
 from pathlib import Path
-
-
-def scaled_scene(particles: int | None) -> dict | None:
-    """The CI model with ``particles`` balls in a box scaled to keep its solid fraction (None: as it is)."""
-    from aerowarp.fit import selftest
-    if particles is None:
-        return None
-    raw = copy.deepcopy(selftest.CI_SCENE)
-    base = raw["structure"]
-    factor = (particles / base["particles"]) ** (1.0 / 3.0)
-    base["box_m"] = [edge * factor for edge in base["box_m"]]
-    base["particles"] = particles
-    return raw
 
 
 def main() -> int:
@@ -43,6 +29,8 @@ def main() -> int:
     parser.add_argument("--cache", type=Path, default=None, help="run-cache folder kept between invocations")
     parser.add_argument("--particles", type=int, default=None,
                         help="specimen size [balls] (default: the CI model's 300; the box scales to keep the solid fraction)")
+    parser.add_argument("--speed", type=float, default=None, help="platen speed [m/s] instead of the CI model's platen step")
+    parser.add_argument("--mass-scaling", action="store_true", help="PFC density scaling of the light balls")
     parser.add_argument("--observables", default=",".join(selftest.OBSERVED), metavar="NAME,NAME",
                         help="observables beside the stress in the synthetic curves ('' for stress only)")
     parser.add_argument("--json", type=Path, default=None)
@@ -50,7 +38,7 @@ def main() -> int:
     effects = [e.strip() for e in args.effects.split(",")] if args.effects else None
     out = selftest.run_selftest(args.per_effect, args.null, args.outside, args.seed, effects, args.workers, args.executor,
                                 cache_folder=args.cache, model_seeds=args.model_seeds, replicates=args.replicates,
-                                scene_raw=scaled_scene(args.particles),
+                                scene_raw=selftest.ci_scene(args.particles, args.speed, args.mass_scaling),
                                 observed=tuple(o.strip() for o in args.observables.split(",") if o.strip()))
     for r in out["cases"]:
         print(f"case {r['case']:2d} hidden={r['hidden'] or 'none':<26} strength={r['strength']:<8.3g} verdict={r['verdict']:<11} "
