@@ -28,6 +28,7 @@ OBSERVABLES = ("stress_pa", "lateral_strain", "broken_bonds")
 
 
 def on_grid(record: dict, column: str, grid: np.ndarray) -> np.ndarray:
+    """A run's curve column at ``grid`` [1] of the path coordinate (strain travelled, cyclic runs included)."""
     from aerowarp.fit.residuals import path_coordinate
     x = path_coordinate(np.asarray(record["curve"]["strain"], float))
     return np.interp(grid, x, np.asarray(record["curve"][column], float))
