@@ -79,7 +79,8 @@ def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, 
     speed = protocol.platen_speed(model.dt, spec.height_m)
     kinds = [e["kind"] for e in run.events]
     radii = np.asarray(spec.radii, float)
-    inertial = loading_inertial_numbers(strain, stress, 2.0 * speed / spec.height_m, diameter_m=2.0 * float(np.mean(radii)),
+    loading_rate = 2.0 * speed / spec.height_m
+    inertial = loading_inertial_numbers(strain, stress, loading_rate, diameter_m=2.0 * float(np.mean(radii)),
                                         density_kg_m3=float(np.sum(model.mass_np) / np.sum(4.0 / 3.0 * np.pi * radii ** 3)),
                                         ramp_strain=protocol.ramp_strain, elastic_strain=ELASTIC_STRAIN)
     return {
@@ -100,7 +101,7 @@ def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, 
         "height_m": spec.height_m, "area_m2": spec.area_m2, "porosity": spec.porosity,
         "pairs_dropped_at_sides": spec.dropped_pairs,
         "main_component_particles": int(spec.main_component.sum()),
-        "platen_speed_m_s": speed, "loading_strain_rate_per_s": 2.0 * speed / spec.height_m,
+        "platen_speed_m_s": speed, "loading_strain_rate_per_s": loading_rate,
         "platen_step_m": speed * model.dt,
         **inertial, "quasi_static": bool(all(v < QUASI_STATIC_LIMIT for v in inertial.values())),
         "strain_rate_per_s": protocol.strain_rate_per_s, "temperature_c": protocol.temperature_c,

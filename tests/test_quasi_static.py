@@ -2,6 +2,7 @@
 its medians on the first loading, and the warning `aerowarp run` prints when I >= 1e-3."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -36,9 +37,9 @@ def test_warning_names_the_fix_only_above_the_limit():
 
 def test_a_faster_platen_has_a_larger_inertial_number_and_run_warns(tmp_path, capsys):
     scene = tmp_path / "tiny.toml"
-    scene.write_text('base = "{}"\n[structure]\nparticles = 120\nbox_m = [5e-8, 5e-8, 6e-8]\n'
-                     '[protocol]\ntarget_strain = 0.1\nlog_rows = 60\n'.format(
-                         (__import__("pathlib").Path("scenes/thesis_compression.toml").resolve().as_posix())))
+    base = Path("scenes/thesis_compression.toml").resolve().as_posix()
+    scene.write_text(f'base = "{base}"\n[structure]\nparticles = 120\nbox_m = [5e-8, 5e-8, 6e-8]\n'
+                     '[protocol]\ntarget_strain = 0.1\nlog_rows = 60\n')
     found = {}
     for speed in (5.0, 50.0):
         out = tmp_path / f"v{speed:g}"

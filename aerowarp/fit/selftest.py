@@ -99,7 +99,7 @@ def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: i
             effect = get_effect(name) if name != OUTSIDE else outside_effect()
             u = math.exp(rng.uniform(*np.log(STRENGTH_RANGE)))
             lo, hi = effect.strength_bounds
-            if effect.strength_field.metadata.get("lt") is not None:   # an open upper bound: stay inside it
+            if effect.strength_field.metadata.get("lt") is not None:   # benchmark policy: at most 90 % of the way to an open bound
                 hi = effect.null + 0.9 * (hi - effect.null)
             strength = effect.null + u * (effect.probe - effect.null)
             if name in THESIS_STRENGTHS:   # the same draw, mapped log-uniformly onto the thesis's range
@@ -164,6 +164,7 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
     """Simulate the case's data (hidden effect on, data seeds) and write ``dataset.toml`` + curve CSVs: stress
     and each ``observed`` column, each with correlated noise of ``noise_rel`` of its own scale."""
     import tomli_w
+    from ..lab.cyclic import turning_points
     from .compare import run_scenes
     from .residuals import path_coordinate
     folder.mkdir(parents=True, exist_ok=True)
@@ -180,7 +181,6 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
         e = np.asarray(record["curve"]["strain"])
         x = path_coordinate(e)
         # the strain reversals stay exact, so every case's cyclic test has the same turning strains (shared model runs)
-        from ..lab.cyclic import turning_points
         grid = np.union1d(np.linspace(x[0], x[-1], points), x[turning_points(e)])
         columns = {"strain": np.interp(grid, x, e)}
         for name in ("stress_pa", *observed):

@@ -169,14 +169,14 @@ def build_targets(dataset, noise: NoiseModel = NoiseModel(), tests: list[str] | 
                                   None, {lead.id: why}, None))
             continue
         blocks, regimes, curve, skipped = [], None, None, {}
-        curves = [t.curve for t in group if t.curve is not None]
+        with_curves = [t for t in group if t.curve is not None]
+        curves = [t.curve for t in with_curves]
         max_strain = 0.0
         turning: tuple = ()
         if curves:
             block, regimes, curve = _curve_block(lead.id, "stress_pa", [(np.asarray(e, float), np.asarray(s, float))
                                                                         for e, s in curves], noise)
             blocks.append(block)
-            with_curves = [t for t in group if t.curve is not None]
             for name in OBSERVABLE_COLUMNS:
                 if all(name in t.observables for t in with_curves):
                     blocks.append(_curve_block(lead.id, name, [(np.asarray(t.curve[0], float), np.asarray(t.observables[name], float))
