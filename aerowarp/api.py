@@ -15,6 +15,7 @@ from .dem.state import State
 from .effects.apply import apply_effects
 from .errors import InputError
 from .protocols.compression import StrainPath
+from .protocols.damage_onset import damage_onset
 from .protocols.params import ProtocolParams
 from .protocols.quasi_static import QUASI_STATIC_LIMIT, loading_inertial_numbers
 from .protocols.run import RunOutput, run_protocol
@@ -78,6 +79,7 @@ def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, 
     spec = model.specimen
     speed = protocol.platen_speed(model.dt, spec.height_m)
     kinds = [e["kind"] for e in run.events]
+    breaks = [e for e in run.events if e["kind"] == "bond_break"]
     radii = np.asarray(spec.radii, float)
     loading_rate = 2.0 * speed / spec.height_m
     inertial = loading_inertial_numbers(strain, stress, loading_rate, diameter_m=2.0 * float(np.mean(radii)),
@@ -88,9 +90,11 @@ def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, 
         "stress_at_40_pa": float(at40), "stress_at_77_pa": float(at77),
         "strength_pa": peak, "strength_strain": peak_strain,
         "final_strain": float(strain[-1]), "final_stress_pa": float(stress[-1]),
-        "bonds_initial": int(len(spec.bonds)), "bonds_broken": int(kinds.count("bond_break")),
+        "bonds_initial": int(len(spec.bonds)), "bonds_broken": len(breaks),
         "bonds_broken_tension": sum(1 for e in run.events if e.get("mode") == "tension"),
         "bonds_broken_shear": sum(1 for e in run.events if e.get("mode") == "shear"),
+        **damage_onset([e["step"] for e in breaks], [e["strain"] for e in breaks], len(spec.bonds),
+                       curve["step"], stress),
         "detachments": int(kinds.count("detachment")),
         "detached_particles": int(sum(e.get("size", 0) or 0 for e in run.events if e["kind"] == "detachment")),
         "poisson_ratio": poisson_ratio(strain, curve["lateral_strain"]),

@@ -102,14 +102,19 @@ def test_residuals_are_log_ratios():
     assert errors == pytest.approx({"modulus_pa": 1.0, "stress_at_77_pa": 0.0})
 
 
+SIMULATED_FEATURES = ("modulus_pa", "damage_onset_stress_pa")
+
+
 def _simulated_target(scene) -> Target:
     summary = simulate_run(simulation_job(scene).payload)["summary"]
-    return Target({"modulus_pa": summary["modulus_pa"], "stress_at_77_pa": summary["stress_at_77_pa"]}, {}, None,
-                  "synthetic (aerowarp, seed 1)")
+    return Target({name: summary[name] for name in SIMULATED_FEATURES}, {}, None, "synthetic (aerowarp, seed 1)")
 
 
 @pytest.mark.slow
 def test_calibration_recovers_kn_and_bond_strength_from_the_simulator(tiny, tmp_path):
+    # The modulus pins kn; the stress at the onset of damage (2 % of the bonds broken) pins the bond
+    # strength: until the first bond breaks a run does not depend on the strength, so the onset is smooth
+    # in it (the stress at 77 % is not: 0.75e9, 0.9e9, 1e9, 1.1e9 Pa give 274, 271, 276, 269 MPa here).
     target = _simulated_target(tiny.with_overrides(TRUTH))
     with Executor("serial", cache=RunCache(tmp_path), progress=False) as executor:
         cal = calibrate(tiny, target, ["kn", "bond_strength"], executor, task=simulate_run)
@@ -117,32 +122,24 @@ def test_calibration_recovers_kn_and_bond_strength_from_the_simulator(tiny, tmp_
     print(f"same seed: kn {fit['kn']:.4g} N/m (truth 14), bond strength {fit['bond_strength']:.4g} Pa (truth 1e9); "
           f"{cal.fits[0].evaluations} runs; sensitivity {np.round(cal.sensitivity, 3).tolist()}")
     assert cal.reached, cal.problems
+    assert cal.method == "brent" and cal.pairing == {"kn": "modulus_pa", "bond_strength": "damage_onset_stress_pa"}
     assert fit["kn"] == pytest.approx(14.0, rel=0.05)
-    # At 200 particles the stress at 77 % is not monotone in the bond strength at the 1 % level
-    # (0.75e9, 0.9e9, 1e9, 1.1e9 Pa give 274, 271, 276, 269 MPa), so the strength is identifiable only
-    # to about +-25 % here; the fit must still land in that band and reproduce the feature.
-    assert fit["bond_strength"] == pytest.approx(1e9, rel=0.3)
-    assert abs(cal.fits[0].relative_errors["stress_at_77_pa"]) <= 0.05
+    assert fit["bond_strength"] == pytest.approx(1e9, rel=0.05)
 
 
 @pytest.mark.slow
-def test_calibration_on_another_seed_lands_within_the_seed_to_seed_spread(tiny, tmp_path):
-    truth = tiny.with_overrides(TRUTH)
-    target = _simulated_target(truth)
+def test_calibration_on_other_seeds_lands_within_the_seed_to_seed_spread(tiny, tmp_path):
+    target = _simulated_target(tiny.with_overrides(TRUTH))
     with Executor("serial", cache=RunCache(tmp_path), progress=False) as executor:
-        # The measured spread: the modulus of the true parameters over four structure seeds.
-        records = executor.run(simulate_run, [simulation_job(truth.with_overrides({"structure.seed": s})) for s in (1, 2, 3, 4)])
-        log_moduli = np.log([r["summary"]["modulus_pa"] for r in records])
-        spread = float(np.std(log_moduli, ddof=1))
-        other = tiny.with_overrides({"structure.seed": 2})
-        cal = calibrate(other, Target({"modulus_pa": target.features["modulus_pa"]}, {}, None, target.source),
-                        ["kn"], executor, task=simulate_run)
-    deviation = abs(math.log(cal.fits[0].values["kn"] / 14.0))
-    print(f"seed 2: kn {cal.fits[0].values['kn']:.4g} N/m (truth 14 N/m on seed 1): |ln ratio| {deviation:.3f}; "
-          f"seed-to-seed spread of ln(modulus) {spread:.3f} (std over seeds 1-4); sensitivity "
-          f"{cal.sensitivity[0][0]:.3f}")
-    assert cal.reached
-    assert deviation <= 2.0 * spread / abs(cal.sensitivity[0][0])
+        cal = calibrate(tiny.with_overrides({"structure.seed": 2}), target, ["kn", "bond_strength"], executor,
+                        seeds=3, task=simulate_run)
+    assert cal.reached, cal.problems
+    for name, truth in (("kn", 14.0), ("bond_strength", 1e9)):
+        logs = np.log([f.values[name] for f in cal.fits])
+        spread = float(np.std(logs, ddof=1))
+        print(f"seeds 2-4: {name} {np.round(np.exp(logs), 4).tolist()} (truth {truth:g} on seed 1): "
+              f"|ln(mean / truth)| {abs(logs.mean() - math.log(truth)):.3f}, seed-to-seed spread of ln {spread:.3f}")
+        assert abs(logs.mean() - math.log(truth)) <= 2.0 * spread
 
 
 def test_calibrate_command_with_the_thesis_dataset_refuses_bad_fits(tmp_path, capsys):

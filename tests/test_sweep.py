@@ -20,13 +20,14 @@ BASE = {"name": "tiny", "structure": {"particles": 100, "box_m": [5e-8, 5e-8, 5e
 
 
 def analytic_task(payload: dict) -> dict:
-    """Stands in for a simulation: stress = A·N^3·(1 + 0.01·seed)·strain, N the particles, A = 1 Pa."""
+    """Stands in for a simulation: stress = A·N^3·(1 + 0.01·seed)·strain, N the particles, A = 1 Pa; damage from 5 %."""
     structure = payload["scene"]["structure"]
     strain = np.linspace(0.0, 0.8, 81)
     stress = structure["particles"] ** 3 * (1.0 + 0.01 * structure["seed"]) * strain
-    s40, s77 = stress_at(strain, stress, [0.40, 0.77])
+    s05, s40, s77 = stress_at(strain, stress, [0.05, 0.40, 0.77])
     return {"summary": {"modulus_pa": initial_modulus(strain, stress), "stress_at_40_pa": float(s40),
-                        "stress_at_77_pa": float(s77), "strength_pa": float(stress.max()), "inertial_number_elastic": 1e-4},
+                        "stress_at_77_pa": float(s77), "strength_pa": float(stress.max()),
+                        "damage_onset_stress_pa": float(s05), "inertial_number_elastic": 1e-4},
             "curve": {"strain": strain.tolist(), "stress_pa": stress.tolist()}}
 
 

@@ -19,9 +19,10 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "calibrate", help="calibrate micro-parameters against measured data (first estimates, curves, least squares)",
         description="The thesis's calibration (Fig. 14): first estimates from Eqs. 1-4, calibration curves of "
-                    "modulus and stress at 77 % against the first fitted parameter (Figs 24, 25), then a bounded "
-                    "least-squares fit of the --fit parameters to the measured modulus, stress at 77 %, failure "
-                    "strain and curve, on each structure seed. Writes the calibrated scene, the curves (PNG + "
+                    "modulus and stress at 77 % against the first fitted parameter (Figs 24, 25), then a fit of the "
+                    "--fit parameters to the measured modulus, stress at 77 %, stress at the onset of damage, failure "
+                    "strain and curve, on each structure seed (bracketed roots with as many features as parameters, "
+                    "else bounded least squares). Writes the calibrated scene, the curves (PNG + "
                     f"CSV), the fitted values with their spread over seeds and the remaining error per feature. "
                     f"Exit status {NOT_REACHED_EXIT} when the data cannot be reached.")
     add_scene_arguments(parser)
@@ -30,7 +31,8 @@ def register(subparsers) -> None:
     parser.add_argument("--fit", required=True, metavar="P1,P2,...",
                         help="parameters to fit: aliases (kn, ks, stiffness, bond_strength, friction, ...) or dotted paths")
     parser.add_argument("--features", default=None, metavar="F1,F2",
-                        help="features to match (default: all measured of modulus_pa, stress_at_77_pa, failure_strain)")
+                        help="features to match (default: all measured of modulus_pa, stress_at_77_pa, "
+                             "damage_onset_stress_pa, failure_strain)")
     parser.add_argument("--seeds", type=int, default=1, metavar="K", help="structure seeds to fit on (default 1)")
     parser.add_argument("--tolerance", type=float, default=0.05, help="largest relative error per feature [1] (default 0.05)")
     parser.add_argument("--max-evaluations", type=int, default=30, metavar="N",

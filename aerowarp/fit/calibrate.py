@@ -5,8 +5,9 @@
    estimate; modulus and stress at 77 % against it (thesis Figs 24, 25). Where the modulus curve
    crosses the measured modulus gives a better start.
 3. Optimisation: ``scipy.optimize.least_squares`` (trust-region reflective, bounded) in the logarithm
-   of the parameters, on log-ratio residuals of the features (modulus, stress at 77 %, failure strain)
-   and of the curve where the data has one. The Jacobian is a forward difference whose perturbed runs
+   of the parameters, on log-ratio residuals of the features (modulus, stress at 77 %, stress at the
+   onset of damage, failure strain) and of the curve where the data has one; or, with as many features
+   as parameters, each parameter by a bracketed root on the feature it moves most. The Jacobian is a forward difference whose perturbed runs
    go to the executor as one batch, so they run in parallel; every run is cached.
 4. Repeat for each structure seed; the fitted values' spread over seeds is their uncertainty.
 
@@ -34,8 +35,11 @@ from .executor import Executor
 from .sweep import ALIASES, features as run_features, parameter_fields
 from .tasks import simulate_run, simulation_job
 
-FEATURE_NAMES = ("modulus_pa", "stress_at_77_pa", "failure_strain")
+FEATURE_NAMES = ("modulus_pa", "stress_at_77_pa", "damage_onset_stress_pa", "failure_strain")
 """Scalar features a calibration can match, as named in a run's summary and in a dataset."""
+
+MISSING_RESIDUAL = {"damage_onset_stress_pa": 3.0}
+"""Log-ratio residual of a feature the run did not produce, where it is not −3 (too low)."""
 
 METHODS = ("auto", "brent", "least_squares")
 
@@ -197,7 +201,8 @@ def _overrides(parameters: Sequence[Parameter], values: Sequence[float]) -> dict
 def residuals(record: Mapping[str, Any], target: Target) -> tuple[np.ndarray, dict[str, float]]:
     """Log-ratio residuals ln(simulated / measured) per feature (and per curve strain), and the
     relative errors (simulated − measured) / measured per feature. A missing or non-positive
-    simulated value counts as a log-ratio of −3 (a factor of 20 too low)."""
+    simulated value counts as a log-ratio of −3 (a factor of 20 too low); a damage onset the run
+    never reached as +3 (the bonds are too strong to break)."""
     simulated = dict(run_features(record))
     if "failure_strain" in target.features:
         simulated["failure_strain"] = _failure_strain(record)
@@ -205,7 +210,7 @@ def residuals(record: Mapping[str, Any], target: Target) -> tuple[np.ndarray, di
     for name, measured in target.features.items():
         value = simulated.get(name, math.nan)
         ok = np.isfinite(value) and value > 0
-        res.append(math.log(value / measured) if ok else -3.0)
+        res.append(math.log(value / measured) if ok else MISSING_RESIDUAL.get(name, -3.0))
         errors[name] = (value - measured) / measured if np.isfinite(value) else math.nan
     if target.curve is not None:
         eps, sig = (np.asarray(a, float) for a in target.curve)
@@ -380,8 +385,9 @@ def calibrate(scene: Scene, target: Target, fit: Sequence[str], executor: Execut
     seed (each plus one batch of ``len(fit)`` runs per Jacobian); ``curve_factors``: the calibration
     curve's multiples of the first parameter's estimate; ``method``: ``brent`` (each parameter against
     the feature it moves most, by a bracketed root in log space, repeated until all match: the thesis's
-    iterated calibration curves), ``least_squares`` (all residuals at once; the default with a curve)
-    or ``auto``.
+    iterated calibration curves), ``least_squares`` (all residuals at once) or ``auto`` (brent where
+    there are as many features as parameters, else least squares: with a spare feature brent would
+    match only the paired ones).
     """
     n_residuals = len(target.features) + (len(CURVE_STRAINS) if target.curve is not None else 0)
     if n_residuals < len(fit):
@@ -406,7 +412,7 @@ def calibrate(scene: Scene, target: Target, fit: Sequence[str], executor: Execut
     upper = np.log([p.upper for p in parameters])
     z0 = np.clip(np.log([p.start for p in parameters]), lower + 1e-9, upper - 1e-9)
     if method == "auto":
-        method = "least_squares" if target.curve is not None else "brent"
+        method = "brent" if n_residuals == len(fit) else "least_squares"
     if method not in METHODS:
         raise InputError("--method", None, f"{method!r} is not a calibration method", f"choose one of {list(METHODS)}")
     base = _Evaluator(scene, parameters, target, executor, base_seed, task)

@@ -58,6 +58,7 @@ FEATURES: dict[str, str] = {
     "stress_at_40_pa": "stress at 40 % strain [Pa]",
     "stress_at_77_pa": "stress at 77 % strain [Pa]",
     "strength_pa": "strength [Pa]",
+    "damage_onset_stress_pa": "stress at the onset of damage (2 % of the bonds broken) [Pa]",
     "inertial_number_elastic": "inertial number up to 4 % strain [1]",
 }
 """The summary features tabulated per run, from the run's ``summary.json``."""
