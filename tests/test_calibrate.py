@@ -10,7 +10,7 @@ import pytest
 
 from aerowarp.errors import InputError
 from aerowarp.fit.cache import RunCache
-from aerowarp.fit.calibrate import Target, calibrate, resolve_parameters, residuals
+from aerowarp.fit.calibrate import Target, calibrate, pair_features, resolve_parameters, residuals
 from aerowarp.fit.estimates import (ball_stiffness_from_modulus, bond_normal_strength_from_tensile, first_estimates,
                                     parallel_bond_stiffness_from_modulus, parallel_bond_strengths)
 from aerowarp.fit.executor import Executor
@@ -93,6 +93,14 @@ def test_bad_fit_names_and_underdetermined_fits(tiny):
     with Executor("serial", cache=None, progress=False) as executor:
         with pytest.raises(InputError, match="2 parameters but only 1 measured"):
             calibrate(tiny, target, ["kn", "bond_strength"], executor, task=analytic_task)
+
+
+def test_pairing_leaves_out_a_spare_feature_that_follows_another_parameter():
+    # Rows: modulus, damage onset, stress at 77 %; columns: kn, bond strength. The stress at 77 % moves with
+    # kn a little more than the modulus does, but the modulus and the onset make the better-posed system.
+    sensitivity = np.array([[0.85, 0.0], [0.318, 0.173], [0.862, 0.043]])
+    assert pair_features(sensitivity, 2) == {0: 0, 1: 1}
+    assert pair_features(np.array([[0.2, 1.0], [1.0, 0.0]]), 2) == {0: 1, 1: 0}
 
 
 def test_residuals_are_log_ratios():

@@ -21,8 +21,8 @@ def register(subparsers) -> None:
         description="The thesis's calibration (Fig. 14): first estimates from Eqs. 1-4, calibration curves of "
                     "modulus and stress at 77 % against the first fitted parameter (Figs 24, 25), then a fit of the "
                     "--fit parameters to the measured modulus, stress at 77 %, stress at the onset of damage, failure "
-                    "strain and curve, on each structure seed (bracketed roots with as many features as parameters, "
-                    "else bounded least squares). Writes the calibrated scene, the curves (PNG + "
+                    "strain and curve, on each structure seed (each parameter by a bracketed root on the feature it "
+                    "moves most; bounded least squares with a curve). Writes the calibrated scene, the curves (PNG + "
                     f"CSV), the fitted values with their spread over seeds and the remaining error per feature. "
                     f"Exit status {NOT_REACHED_EXIT} when the data cannot be reached.")
     add_scene_arguments(parser)

@@ -6,9 +6,10 @@
    crosses the measured modulus gives a better start.
 3. Optimisation: ``scipy.optimize.least_squares`` (trust-region reflective, bounded) in the logarithm
    of the parameters, on log-ratio residuals of the features (modulus, stress at 77 %, stress at the
-   onset of damage, failure strain) and of the curve where the data has one; or, with as many features
-   as parameters, each parameter by a bracketed root on the feature it moves most. The Jacobian is a forward difference whose perturbed runs
-   go to the executor as one batch, so they run in parallel; every run is cached.
+   onset of damage, failure strain) and of the curve where the data has one; or (without a curve)
+   each parameter by a bracketed root on the feature it moves most. The Jacobian is a forward
+   difference whose perturbed runs go to the executor as one batch, so they run in parallel; every
+   run is cached.
 4. Repeat for each structure seed; the fitted values' spread over seeds is their uncertainty.
 
 A calibration that cannot reach the data (an error above ``tolerance`` remains, or a parameter ends
@@ -19,6 +20,7 @@ reported as a fit.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 from pathlib import Path
@@ -280,10 +282,17 @@ def feature_names(target: Target) -> list[str]:
 
 
 def pair_features(sensitivity: np.ndarray, n_parameters: int) -> dict[int, int]:
-    """Parameter index -> residual index: each parameter matched on a different feature, the pairing
-    that maximises the summed |d ln feature / d ln parameter| (``scipy.optimize.linear_sum_assignment``)."""
-    rows, cols = linear_sum_assignment(-np.abs(np.nan_to_num(sensitivity)))
-    return {int(c): int(r) for r, c in zip(rows, cols)}
+    """Parameter index -> residual index: each parameter matched on a different feature. Of the residuals,
+    the ``n_parameters`` whose sensitivity rows (d ln feature / d ln parameter) form the best-conditioned
+    square system (largest |det|) are used, so a spare feature that merely follows another parameter
+    is left out; within them the pairing maximises the product of the |sensitivities|
+    (``scipy.optimize.linear_sum_assignment`` on their logarithms)."""
+    matrix = np.nan_to_num(np.asarray(sensitivity, dtype=float))
+    chosen = max(itertools.combinations(range(matrix.shape[0]), n_parameters),
+                 key=lambda rows: abs(np.linalg.det(matrix[list(rows)])))
+    with np.errstate(divide="ignore"):
+        rows, cols = linear_sum_assignment(-np.maximum(np.log(np.abs(matrix[list(chosen)])), -1e6))
+    return {int(c): int(chosen[r]) for r, c in zip(rows, cols)}
 
 
 def coordinate_brent(evaluator: _Evaluator, z0: np.ndarray, lower: np.ndarray, upper: np.ndarray,
@@ -385,9 +394,8 @@ def calibrate(scene: Scene, target: Target, fit: Sequence[str], executor: Execut
     seed (each plus one batch of ``len(fit)`` runs per Jacobian); ``curve_factors``: the calibration
     curve's multiples of the first parameter's estimate; ``method``: ``brent`` (each parameter against
     the feature it moves most, by a bracketed root in log space, repeated until all match: the thesis's
-    iterated calibration curves), ``least_squares`` (all residuals at once) or ``auto`` (brent where
-    there are as many features as parameters, else least squares: with a spare feature brent would
-    match only the paired ones).
+    iterated calibration curves; spare features are reported, not matched), ``least_squares`` (all
+    residuals at once; the default with a curve) or ``auto``.
     """
     n_residuals = len(target.features) + (len(CURVE_STRAINS) if target.curve is not None else 0)
     if n_residuals < len(fit):
@@ -412,7 +420,7 @@ def calibrate(scene: Scene, target: Target, fit: Sequence[str], executor: Execut
     upper = np.log([p.upper for p in parameters])
     z0 = np.clip(np.log([p.start for p in parameters]), lower + 1e-9, upper - 1e-9)
     if method == "auto":
-        method = "brent" if n_residuals == len(fit) else "least_squares"
+        method = "least_squares" if target.curve is not None else "brent"
     if method not in METHODS:
         raise InputError("--method", None, f"{method!r} is not a calibration method", f"choose one of {list(METHODS)}")
     base = _Evaluator(scene, parameters, target, executor, base_seed, task)
