@@ -16,6 +16,7 @@ from .effects.apply import apply_effects
 from .errors import InputError
 from .protocols.compression import StrainPath
 from .protocols.damage_onset import damage_onset
+from .protocols.flexure import ThreePointBending, beam_of, nose_travel_per_strain, roller_positions
 from .protocols.params import ProtocolParams
 from .protocols.quasi_static import QUASI_STATIC_LIMIT, loading_inertial_numbers
 from .protocols.run import RunOutput, run_protocol
@@ -46,14 +47,27 @@ def prepare(scene: Scene, structure: Structure, device: str | None = None, force
         raise InputError(scene.source, "material.bond_distance_factor", "no pair of particles is close enough to bond",
                          "check the structure's units (metres) or raise bond_distance_factor")
     model = Model.build(specimen, material, device, force_effects=force_effects)
-    state = State.from_model(model)
+    rollers = None
+    if protocol.kind == "flexure":
+        rollers = roller_positions(specimen.positions, specimen.radii, beam_of(specimen, protocol.span_fraction),
+                                   protocol.roller_radius_m, scene.source)
+    state = State.from_model(model, rollers=rollers)
     return model, state, Solver(model, state)
 
 
 def make_protocol(params: ProtocolParams, model: Model) -> StrainPath:
-    """The platen driver for the ``[protocol]`` section."""
-    height = model.specimen.height_m
-    return StrainPath(params.strain_path, params.platen_speed(model.dt, height), params.ramp_steps(model.dt, height))
+    """The fixture's driver for the ``[protocol]`` section: the platens, or the nose of a three-point bend."""
+    spec = model.specimen
+    if params.kind == "flexure":
+        beam = beam_of(spec, params.span_fraction)
+        gauge, closing = nose_travel_per_strain(beam, params.poisson_ratio), ThreePointBending.closing_per_speed
+    else:
+        gauge, closing = spec.height_m, StrainPath.closing_per_speed
+    speed = params.platen_speed(model.dt, gauge, closing)
+    ramp = params.ramp_steps(model.dt, closing * speed * model.dt / gauge)
+    if params.kind == "flexure":
+        return ThreePointBending(beam, params.strain_path, speed, ramp, params.poisson_ratio)
+    return StrainPath(params.strain_path, speed, ramp)
 
 
 def poisson_ratio(strain, lateral_strain, max_strain: float = ELASTIC_STRAIN) -> float:
@@ -67,8 +81,9 @@ def poisson_ratio(strain, lateral_strain, max_strain: float = ELASTIC_STRAIN) ->
     return float(np.polyfit(strain[keep], lateral[keep], 1)[0])
 
 
-def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, setup_s: float) -> dict:
-    """The summary.json scalars (modulus, stresses, bonds, speed, conditions) and the scene table."""
+def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, setup_s: float, path: StrainPath) -> dict:
+    """The summary.json scalars (modulus, stresses, bonds, speed, conditions) and the scene table; a
+    flexure run adds ``flexural_modulus_pa``, ``flexural_strength_pa`` and its beam [m]."""
     from .lab.compression import initial_modulus, strength, stress_at
 
     protocol = scene_protocol(scene)
@@ -77,16 +92,21 @@ def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, 
     peak, peak_strain = strength(strain, stress)
     at40, at77 = stress_at(strain, stress, [0.40, 0.77])
     spec = model.specimen
-    speed = protocol.platen_speed(model.dt, spec.height_m)
+    speed = path.speed
     kinds = [e["kind"] for e in run.events]
     breaks = [e for e in run.events if e["kind"] == "bond_break"]
     radii = np.asarray(spec.radii, float)
-    loading_rate = 2.0 * speed / spec.height_m
+    loading_rate = path.loading_strain_rate
     inertial = loading_inertial_numbers(strain, stress, loading_rate, diameter_m=2.0 * float(np.mean(radii)),
                                         density_kg_m3=float(np.sum(model.mass_np) / np.sum(4.0 / 3.0 * np.pi * radii ** 3)),
                                         ramp_strain=protocol.ramp_strain, elastic_strain=ELASTIC_STRAIN)
+    modulus = initial_modulus(strain, stress, max_strain=ELASTIC_STRAIN)
+    flexure = {}
+    if isinstance(path, ThreePointBending):
+        flexure = {"flexural_modulus_pa": modulus, "flexural_strength_pa": peak, "span_m": path.beam.span_m,
+                   "width_m": path.beam.width_m, "thickness_m": path.beam.thickness_m}
     return {
-        "modulus_pa": initial_modulus(strain, stress, max_strain=ELASTIC_STRAIN),
+        "modulus_pa": modulus, **flexure,
         "stress_at_40_pa": float(at40), "stress_at_77_pa": float(at77),
         "strength_pa": peak, "strength_strain": peak_strain,
         "final_strain": float(strain[-1]), "final_stress_pa": float(stress[-1]),
@@ -130,7 +150,7 @@ def simulate(scene: Scene, structure: Structure | None = None, recorders: Sequen
     setup = time.perf_counter() - started
     run = run_protocol(solver, protocol, recorders, progress=progress, log_rows=protocol_params.log_rows,
                        max_steps=protocol_params.max_steps, source=scene.source)
-    summary = summarize(scene, model, run, structure, setup)
+    summary = summarize(scene, model, run, structure, setup, protocol)
     for recorder in recorders:
         recorder.finish(run.final_frame, summary)
     return Result(curve=run.curve, events=run.events, summary=summary)

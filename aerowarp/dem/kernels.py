@@ -3,8 +3,9 @@
 A step launches, in order: :func:`move_platens` (1 thread), :func:`eval_bonds` (one thread per
 bonded pair: the bond law and that pair's linear contact), :func:`eval_contacts` (one thread per
 particle over its half Verlet list: the linear contact law), :func:`eval_platens` (one thread per
-particle: the ball-platen contact law) and :func:`integrate` (central differences with Cundall
-damping). Forces are accumulated with ``wp.atomic_add``: on the CPU a launch runs on one thread, so
+particle: the ball-platen contact law; in three-point bending :func:`move_rollers` and
+:func:`eval_rollers` replace the platen contacts) and :func:`integrate` (central differences with
+Cundall damping). Forces are accumulated with ``wp.atomic_add``: on the CPU a launch runs on one thread, so
 the sums are deterministic; on CUDA the summation order (and so the last bits) may vary.
 """
 
@@ -28,6 +29,10 @@ BOND_CONTACT = 2
 # slots of the platen array (float64)
 P_Z_BOTTOM, P_Z_TOP, P_V_BOTTOM, P_V_TOP, P_F_BOTTOM, P_F_TOP, P_SERVO_ON, P_SERVO_FORCE, P_SERVO_GAIN, P_SERVO_VMAX = range(10)
 PLATEN_SLOTS = 10
+# slots of one roller in the roller array (float64): centre x, z [m], radius [m], z velocity [m/s],
+# force on the roller x, z [N]; rollers are rigid cylinders along y (three-point bending)
+R_X, R_Z, R_RADIUS, R_VZ, R_FX, R_FZ = range(6)
+ROLLER_SLOTS = 6
 # slots of the counter array (int32)
 C_STEP, C_BROKEN, C_CONTACTS, C_REBUILD = range(4)
 COUNTER_SLOTS = 4
@@ -302,6 +307,38 @@ def eval_platens(x: wp.array(dtype=vec3d), v: wp.array(dtype=vec3d), w: wp.array
             wp.atomic_add(platen, P_F_BOTTOM, fn_b)
         if fn_t > f64(0.0):
             wp.atomic_add(platen, P_F_TOP, fn_t)
+
+
+@wp.kernel
+def move_rollers(roller: wp.array(dtype=f64), p: LawParams):
+    """Roller motion for this step (one thread per roller): z += v_z dt [m]; the roller forces are cleared."""
+    o = wp.tid() * ROLLER_SLOTS
+    roller[o + R_Z] = roller[o + R_Z] + roller[o + R_VZ] * p.dt
+    roller[o + R_FX] = f64(0.0)
+    roller[o + R_FZ] = f64(0.0)
+
+
+@wp.kernel
+def eval_rollers(x: wp.array(dtype=vec3d), radius: wp.array(dtype=f64), force: wp.array(dtype=vec3d),
+                 roller: wp.array(dtype=f64), rollers: int, p: LawParams):
+    """Ball-roller contacts: rigid, frictionless cylinders along y (the supports and the loading nose of
+    a three-point bend); linear normal law with ball and roller stiffness in series (``wall_kn``), along
+    the line from the roller's axis to the ball centre. The reactions are summed into the roller array."""
+    i = wp.tid()
+    xi = x[i]
+    r = radius[i]
+    total = vec3d()
+    for k in range(rollers):
+        o = k * ROLLER_SLOTS
+        d = vec3d(xi[0] - roller[o + R_X], f64(0.0), xi[2] - roller[o + R_Z])
+        distance = wp.length(d)
+        overlap = r + roller[o + R_RADIUS] - distance
+        if overlap > f64(0.0) and distance > f64(0.0):
+            f = linear_normal_force(p.wall_kn, overlap, f64(0.0), r) / distance * d
+            total = total + f
+            wp.atomic_add(roller, o + R_FX, -f[0])
+            wp.atomic_add(roller, o + R_FZ, -f[2])
+    force[i] = force[i] + total
 
 
 @wp.kernel

@@ -1,4 +1,5 @@
-"""The Solver: one step = platens, bonds, contacts, platen contacts, integration (recorded launches)."""
+"""The Solver: one step = platens (and rollers), bonds, contacts, platen (or roller) contacts, integration
+(recorded launches)."""
 
 from __future__ import annotations
 
@@ -9,14 +10,14 @@ from . import kernels as K
 from .model import Model
 from .neighbours import VerletList
 from .state import State
-from .walls import Platens
+from .walls import Platens, Rollers
 
 
 
 class Solver:
     """Advances a :class:`State` of a :class:`Model` in place, one explicit step at a time.
 
-    The five kernels of a step are recorded launches (``wp.launch(..., record_cmd=True)``), which
+    The kernels of a step are recorded launches (``wp.launch(..., record_cmd=True)``), which
     costs ~1.5-3 us per launch instead of ~15-20 us. The Verlet list is rebuilt (and the contact
     launch re-recorded) when the integrator flags a move of more than half the skin.
     """
@@ -25,6 +26,7 @@ class Solver:
         self.model = model
         self.state = state
         self.platens = Platens(state)
+        self.rollers = Rollers(state)
         self.device = model.device
         self._cpu = wp.get_device(self.device).is_cpu
         spec = model.specimen
@@ -47,8 +49,13 @@ class Solver:
                 s.bond_a, s.bond_b, s.bond_radius, s.bond_dref, s.bond_mode, s.bond_fs, s.bond_mt, s.bond_mb, s.pair_fs,
                 s.pair_mr, s.bond_ratio, s.break_step, s.break_strain, s.break_position, s.x, s.v, s.w, m.radius,
                 s.force, s.moment, s.platen, s.counters, p])
-        self._walls = self._launch(K.eval_platens, n, [s.x, s.v, s.w, m.radius, s.wall_fs_bottom, s.wall_fs_top,
-                                                       s.force, s.moment, s.platen, p])
+        if s.roller_count:
+            self._move_rollers = self._launch(K.move_rollers, s.roller_count, [s.roller, p])
+            self._walls = self._launch(K.eval_rollers, n, [s.x, m.radius, s.force, s.roller, s.roller_count, p])
+        else:
+            self._move_rollers = None
+            self._walls = self._launch(K.eval_platens, n, [s.x, s.v, s.w, m.radius, s.wall_fs_bottom, s.wall_fs_top,
+                                                           s.force, s.moment, s.platen, p])
         self._integrate = None
 
     def rebuild(self) -> None:
@@ -60,7 +67,8 @@ class Solver:
         if self._integrate is None:
             self._integrate = self._launch(K.integrate, m.n, [s.x, s.v, s.w, s.force, s.moment, m.inv_mass, m.inv_inertia,
                                                               v.x_built, s.counters, p])
-        self._sequence = [c for c in (self._move, self._bonds, self._contacts, self._walls, self._integrate) if c is not None]
+        self._sequence = [c for c in (self._move, self._move_rollers, self._bonds, self._contacts, self._walls, self._integrate)
+                          if c is not None]
         self._clear_flag()
 
     def _clear_flag(self) -> None:

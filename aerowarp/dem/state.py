@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 from ..warp_setup import wp
 
-from .kernels import COUNTER_SLOTS, P_Z_BOTTOM, P_Z_TOP, PLATEN_SLOTS
+from .kernels import COUNTER_SLOTS, P_Z_BOTTOM, P_Z_TOP, PLATEN_SLOTS, R_RADIUS, R_X, R_Z, ROLLER_SLOTS
 from .model import Model
 
 
@@ -23,8 +23,9 @@ class State:
     twisting/bending moments on B; ``bond_mode`` (0 intact, 1 tension, 2 shear); ``pair_fs`` [N],
     ``pair_mr`` [N m] the pair's contact history; ``bond_ratio`` [1] max(sigma/sigma_c, tau/tau_c);
     ``break_step``, ``break_strain`` [1], ``break_position`` [m].
-    Platens: ``platen`` (see ``kernels.P_*``) and ``wall_fs_bottom/top`` [N] per ball; ``counters``
-    (step, broken bonds, contacts, rebuild flag).
+    Platens: ``platen`` (see ``kernels.P_*``) and ``wall_fs_bottom/top`` [N] per ball; rollers (three-point
+    bending): ``roller`` (``kernels.R_*`` per roller) and ``roller_count`` (0: the platens load the specimen);
+    ``counters`` (step, broken bonds, contacts, rebuild flag).
     """
 
     x: wp.array
@@ -50,10 +51,13 @@ class State:
     wall_fs_top: wp.array
     platen: wp.array
     counters: wp.array
+    roller: wp.array
+    roller_count: int = 0
 
     @classmethod
-    def from_model(cls, model: Model, velocities: np.ndarray | None = None) -> "State":
-        """The initial state: particles at rest (or at ``velocities`` [m/s]), bonds stress-free."""
+    def from_model(cls, model: Model, velocities: np.ndarray | None = None, rollers: np.ndarray | None = None) -> "State":
+        """The initial state: particles at rest (or at ``velocities`` [m/s]), bonds stress-free; ``rollers``
+        (k, 3): centre x, z and radius [m] of rollers at rest (three-point bending), else none."""
         device = model.device
         spec = model.specimen
         n, b = spec.n, len(spec.bonds)
@@ -76,6 +80,9 @@ class State:
 
         platen = np.zeros(PLATEN_SLOTS)
         platen[P_Z_BOTTOM], platen[P_Z_TOP] = spec.platens_z
+        rollers = np.zeros((0, 3)) if rollers is None else np.asarray(rollers, np.float64).reshape(-1, 3)
+        roller = np.zeros((max(len(rollers), 1), ROLLER_SLOTS))
+        roller[:len(rollers), [R_X, R_Z, R_RADIUS]] = rollers
         return cls(x=vec(spec.positions), v=vec(velocities), w=vec(), force=vec(), moment=vec(),
                    bond_a=ints(spec.bonds[:, 0], b), bond_b=ints(spec.bonds[:, 1], b),
                    bond_radius=floats(model.bond_radius_np, b), bond_dref=floats(spec.bond_distance, b),
@@ -83,4 +90,5 @@ class State:
                    pair_fs=vec(size=nb), pair_mr=vec(size=nb), bond_ratio=floats([], b), break_step=ints([], b),
                    break_strain=floats([], b), break_position=vec(size=nb), wall_fs_bottom=vec(), wall_fs_top=vec(),
                    platen=wp.array(platen, dtype=wp.float64, device=device),
-                   counters=wp.zeros(COUNTER_SLOTS, dtype=wp.int32, device=device))
+                   counters=wp.zeros(COUNTER_SLOTS, dtype=wp.int32, device=device),
+                   roller=wp.array(roller.reshape(-1), dtype=wp.float64, device=device), roller_count=len(rollers))

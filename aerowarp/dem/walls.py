@@ -1,7 +1,9 @@
-"""The two rigid planar platens: velocity or servo control, and their forces (host side).
+"""The loading fixtures, host side: the two rigid planar platens (velocity or servo control) and the
+rollers of a three-point bend (supports and loading nose), with their forces.
 
 The ball-platen contact law is ``kernels.platen_contact`` (linear, ball and platen stiffness in
-series, Coulomb friction); the motion is applied on the device by ``kernels.move_platens``.
+series, Coulomb friction), the ball-roller law ``kernels.eval_rollers`` (linear, frictionless); the
+motion is applied on the device by ``kernels.move_platens`` and ``kernels.move_rollers``.
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .kernels import (P_F_BOTTOM, P_F_TOP, P_SERVO_FORCE, P_SERVO_GAIN, P_SERVO_ON, P_SERVO_VMAX, P_V_BOTTOM, P_V_TOP,
-                      P_Z_BOTTOM, P_Z_TOP)
+                      P_Z_BOTTOM, P_Z_TOP, R_FX, R_FZ, R_RADIUS, R_VZ, R_X, R_Z, ROLLER_SLOTS)
 from .state import State
 
 
@@ -42,3 +44,23 @@ class Platens:
         host = np.array(self.state.platen.numpy(), copy=True)
         return {"z_bottom_m": host[P_Z_BOTTOM], "z_top_m": host[P_Z_TOP], "v_bottom_m_s": host[P_V_BOTTOM],
                 "v_top_m_s": host[P_V_TOP], "force_bottom_n": host[P_F_BOTTOM], "force_top_n": host[P_F_TOP]}
+
+
+class Rollers:
+    """Host access to the roller array of a :class:`State` (rigid cylinders along y)."""
+
+    def __init__(self, state: State):
+        self.state = state
+        self._cpu = state.roller.device.is_cpu
+
+    def set_velocity(self, index: int, vz_m_s: float) -> None:
+        """Drive roller ``index`` along z at ``vz_m_s`` [m/s] (negative: down)."""
+        host = self.state.roller.numpy()
+        host[index * ROLLER_SLOTS + R_VZ] = float(vz_m_s)
+        if not self._cpu:
+            self.state.roller.assign(host)
+
+    def read(self) -> np.ndarray:
+        """(k, 5) per roller: centre x, z [m], radius [m], force on the roller x, z [N] (this step)."""
+        host = np.array(self.state.roller.numpy(), copy=True).reshape(-1, ROLLER_SLOTS)[:self.state.roller_count]
+        return host[:, [R_X, R_Z, R_RADIUS, R_FX, R_FZ]]

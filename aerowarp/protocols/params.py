@@ -1,4 +1,4 @@
-"""The ``[protocol]`` section: the virtual test (uniaxial or cyclic compression) and its conditions."""
+"""The ``[protocol]`` section: the virtual test (uniaxial or cyclic compression, three-point bending) and its conditions."""
 
 from __future__ import annotations
 
@@ -21,9 +21,11 @@ class ProtocolParams:
     cannot run at laboratory rates.
     """
 
-    kind: str = param("compression", unit="-", doc="uniaxial compression to target_strain, or cyclic through cyclic_strains",
-                      choices=("compression", "cyclic"))
-    target_strain: float = param(0.77, unit="1", doc="final nominal strain of a compression run (thesis: 77 %)", gt=0.0, lt=1.0)
+    kind: str = param("compression", unit="-", doc="uniaxial compression to target_strain, cyclic through cyclic_strains, "
+                      "or three-point bending (flexure) to the bottom-fibre strain target_strain",
+                      choices=("compression", "cyclic", "flexure"))
+    target_strain: float = param(0.77, unit="1", doc="final nominal strain of a compression run (thesis: 77 %), or final "
+                                 "bottom-fibre bending strain of a flexure run", gt=0.0, lt=1.0)
     cyclic_strains: tuple[float, ...] = param((), unit="1", doc="strain targets of a cyclic run, in order (load, unload, reload, ...)",
                                               ge=0.0, lt=1.0)
     platen_speed_m_s: float | None = param(None, unit="m/s", doc="speed of each platen", gt=0.0)
@@ -32,6 +34,11 @@ class ProtocolParams:
     ramp_strain: float = param(0.005, unit="1", doc="the platen speed ramps up linearly while the first this much strain is "
                                "applied, so that the platens do not strike the specimen", ge=0.0, lt=1.0)
     lateral: str = param("free", unit="-", doc="lateral sides free, or periodic in x and y", choices=("free", "periodic"))
+    span_fraction: float = param(0.8, unit="1", doc="flexure: support span L over the beam's length (its cell size along x)",
+                                 gt=0.0, lt=1.0)
+    roller_radius_m: float = param(5.0e-9, unit="m", doc="flexure: radius of the supports and the loading nose", gt=0.0)
+    poisson_ratio: float = param(0.18, unit="1", doc="flexure: Poisson ratio in Eq. 5's shear correction of the "
+                                 "bending strain (thesis §6.1: 0.18)", gt=-1.0, le=0.5)
     strain_rate_per_s: float = param(0.0035, unit="1/s", doc="laboratory strain rate this run represents (thesis §6.1)", gt=0.0)
     temperature_c: float = param(21.0, unit="degC", doc="test temperature this run represents", gt=-273.15)
     log_rows: int = param(1000, unit="1", doc="about this many rows in curve.csv", gt=1)
@@ -42,6 +49,9 @@ class ProtocolParams:
         if len(given) > 1:
             raise InputError(source, prefix + given[1], f"is given together with {given[0]}",
                              "give one loading speed: platen_speed_m_s, loading_strain_rate_per_s or platen_step_m")
+        if self.kind == "flexure" and self.lateral != "free":
+            raise InputError(source, prefix + "lateral", "must be \"free\" for a flexure run (the beam has free ends)",
+                             'write lateral = "free"')
         if self.kind == "cyclic" and not self.cyclic_strains:
             raise InputError(source, prefix + "cyclic_strains", "is empty for a cyclic run",
                              "list the strain targets, e.g. cyclic_strains = [0.02, 0.0, 0.1, 0.02, 0.3]")
@@ -51,17 +61,20 @@ class ProtocolParams:
         """The strain targets [1] the platens visit in order."""
         return tuple(self.cyclic_strains) if self.kind == "cyclic" else (self.target_strain,)
 
-    def ramp_steps(self, dt_s: float, height_m: float) -> int:
-        """Steps of the linear speed ramp that applies ``ramp_strain`` (at half the final speed on average)."""
+    def ramp_steps(self, dt_s: float, strain_per_step_at_speed: float) -> int:
+        """Steps of the linear speed ramp that applies ``ramp_strain`` (at half the final speed on average),
+        given the strain [1] one step at full speed adds."""
         import math
 
-        return int(math.ceil(2.0 * self.ramp_strain * height_m / (2.0 * self.platen_speed(dt_s, height_m) * dt_s)))
+        return int(math.ceil(2.0 * self.ramp_strain / strain_per_step_at_speed))
 
-    def platen_speed(self, dt_s: float, height_m: float) -> float:
-        """Speed of each platen [m/s] from whichever loading speed is given (dt [s], initial gap [m])."""
+    def platen_speed(self, dt_s: float, gauge_m: float, closing_per_speed: float = 2.0) -> float:
+        """Speed of each platen (or of the flexure nose) [m/s] from whichever loading speed is given: dt [s],
+        the fixture's closing per unit strain ``gauge_m`` [m] (the platen gap) and how many times the speed
+        it closes at (2 for two platens, 1 for the nose)."""
         if self.platen_speed_m_s is not None:
             return self.platen_speed_m_s
         if self.loading_strain_rate_per_s is not None:
-            return 0.5 * self.loading_strain_rate_per_s * height_m
+            return self.loading_strain_rate_per_s * gauge_m / closing_per_speed
         step = self.platen_step_m if self.platen_step_m is not None else TABLE7_PLATEN_STEP_M
         return step / dt_s

@@ -11,7 +11,7 @@ from typing import Sequence
 import numpy as np
 from ..warp_setup import wp
 
-from ..dem.kernels import C_BROKEN, C_CONTACTS, P_F_BOTTOM, P_F_TOP, P_Z_BOTTOM, P_Z_TOP
+from ..dem.kernels import C_BROKEN, C_CONTACTS, P_Z_BOTTOM, P_Z_TOP
 from ..dem.laws import MODE_NAMES
 from ..dem.solver import Solver
 from ..dem.specimen import bond_components
@@ -52,8 +52,9 @@ class EventTracker:
         self.detached = np.zeros(spec.n, bool)
         self.broken = 0
 
-    def poll(self, source: str) -> tuple[list, list]:
-        """New events since the last poll (host copies only when the break counter moved)."""
+    def poll(self, source: str, strain_now: float | None = None) -> tuple[list, list]:
+        """New events since the last poll (host copies only when the break counter moved). ``strain_now``
+        [1], where given, is the strain of the new breaks (the kernel's platen strain is not the protocol's)."""
         count = int(self.solver.counters()[C_BROKEN])
         if count == self.broken:
             return [], []
@@ -62,7 +63,7 @@ class EventTracker:
         mode = s.bond_mode.numpy()[:len(self.bonds)]
         fresh = np.nonzero((mode != 0) & ~self.reported)[0]
         step = s.break_step.numpy()[fresh]
-        strain = s.break_strain.numpy()[fresh]
+        strain = s.break_strain.numpy()[fresh] if strain_now is None else np.full(len(fresh), strain_now)
         position = s.break_position.numpy()[fresh]
         order = np.lexsort((fresh, step))
         breaks = [BondBreak(step=int(step[k]), strain=float(strain[k]), i=int(self.bonds[fresh[k], 0]),
@@ -103,12 +104,11 @@ def _event_rows(breaks, detachments) -> list[dict]:
 class CurveLogger:
     """Computes one row of the logged table (the same row goes to curve.csv and to frames)."""
 
-    def __init__(self, solver: Solver):
+    def __init__(self, solver: Solver, protocol: StrainPath):
         self.solver = solver
+        self.protocol = protocol
         model = solver.model
         spec = model.specimen
-        self.area = spec.area_m2
-        self.h0 = spec.height_m
         self.bonds0 = len(spec.bonds)
         mask = spec.main_component if spec.main_component.any() else np.ones(spec.n, bool)
         self.mask = wp.array(mask.astype(np.int32), dtype=wp.int32, device=model.device)
@@ -118,23 +118,19 @@ class CurveLogger:
 
     def row(self, step: int) -> dict:
         solver = self.solver
-        platen = solver.state.platen.numpy()
         counters = solver.counters()
         obs = solver.observe(self.mask)
-        gap = platen[P_Z_TOP] - platen[P_Z_BOTTOM]
         c, sx, sy, sxx = obs[2], obs[3], obs[4], obs[5]
         rg = np.sqrt(max(sxx / c - (sx / c) ** 2 - (sy / c) ** 2, 0.0)) if c > 0 else np.nan
         if self.rg0 is None:
             self.rg0 = rg
         broken = int(counters[C_BROKEN])
-        return {"step": step, "time_s": step * solver.model.dt, "strain": (self.h0 - gap) / self.h0,
-                "stress_pa": 0.5 * (platen[P_F_BOTTOM] + platen[P_F_TOP]) / self.area,
-                "stress_bottom_pa": platen[P_F_BOTTOM] / self.area, "stress_top_pa": platen[P_F_TOP] / self.area,
+        return {"step": step, "time_s": step * solver.model.dt, **self.protocol.measure(solver),
                 "intact_bonds": self.bonds0 - broken, "broken_bonds": broken,
                 "broken_bond_fraction": broken / self.bonds0 if self.bonds0 else 0.0, "contacts": int(counters[C_CONTACTS]),
                 "kinetic_energy_j": obs[0] + obs[1],
-                "lateral_strain": np.nan if self.periodic else rg / self.rg0 - 1.0,
-                "platen_gap_m": gap, "_max_move": obs[6], "_non_finite": obs[7]}
+                "lateral_strain": rg / self.rg0 - 1.0 if self.protocol.lateral_strain and not self.periodic else np.nan,
+                "_max_move": obs[6], "_non_finite": obs[7]}
 
     def log(self, row: dict) -> None:
         if self.rows["step"] and self.rows["step"][-1] == row["step"]:
@@ -180,13 +176,11 @@ def run_protocol(solver: Solver, protocol: StrainPath, recorders: Sequence[Recor
 
     model = solver.model
     spec = model.specimen
-    h0 = spec.height_m
-    logger = CurveLogger(solver)
+    logger = CurveLogger(solver, protocol)
     tracker = EventTracker(solver)
     strain = 0.0
-    protocol.start(solver.platens, strain)
-    steps_left = protocol.path_length(strain) * h0 / (2.0 * protocol.speed * model.dt) + 0.5 * protocol.ramp_steps
-    expected = int(np.ceil(steps_left))
+    protocol.start(solver, strain)
+    expected = int(np.ceil(protocol.steps_left(strain, model.dt)))
     if expected > max_steps:
         raise InputError(source, "protocol.max_steps",
                          f"the protocol needs about {expected} steps, more than max_steps = {max_steps}",
@@ -200,19 +194,18 @@ def run_protocol(solver: Solver, protocol: StrainPath, recorders: Sequence[Recor
         recorder.wants_frame(0, 0.0)
         recorder.start(initial)
     bar = tqdm(total=expected, disable=not progress, file=sys.stderr, unit="step", dynamic_ncols=True,
-               desc=f"compress {spec.n} balls")
-    gap_rate = 0.0
+               desc=f"{protocol.verb} {spec.n} balls")
     step = 0
     done = False
     started = time.perf_counter()
     last_bar = 0
     while not done:
-        gap_rate = protocol.closing_speed() * model.dt / h0
+        increment = protocol.strain_increment(model.dt)
         solver.step()
         step += 1
-        strain += gap_rate
+        strain += increment
         done = protocol.update(strain)
-        breaks, detachments = tracker.poll(source)
+        breaks, detachments = tracker.poll(source, None if protocol.kernel_strain else strain)
         if breaks:
             events.extend(_event_rows(breaks, detachments))
             for recorder in recorders:
