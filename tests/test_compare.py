@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aerowarp.cli import main
-from aerowarp.fit.compare import align_curve, compare, load_targets, run_scenes
+from aerowarp.fit.compare import align_curve, compare, condition_overrides, load_targets, run_scenes
 from aerowarp.fit.selftest import DESIGN, _test_overrides
 from aerowarp.scene import parse_scene
 
@@ -71,3 +71,28 @@ def test_an_observable_that_stays_zero_keeps_a_finite_noise(tmp_path):
                                     + ('same_as = "r0"\n' if r else "") for r in range(2)))
     block = next(b for b in load_targets(tmp_path / "dataset.toml")[0].blocks if b.quantity == "broken_bond_fraction")
     assert np.all(np.isfinite(block.sigma)) and np.all(block.sigma > 0) and block.scale > 0
+
+
+@pytest.mark.slow
+def test_a_flexure_test_is_simulated_on_a_beam_and_its_own_features_give_zero_error(tmp_path):
+    scene = parse_scene(SCENE, "self.toml")
+    (tmp_path / "dataset.toml").write_text(
+        'name = "self"\n[[test]]\nid = "bend"\nkind = "flexure"\ntemperature_c = 21\nwidth_m = 0.0139\n'
+        'thickness_m = 0.0139\nspan_m = 0.05\npoisson_ratio = 0.18\n'
+        'features = { flexural_modulus_pa = 1.0e8, flexural_strength_pa = 1.0e7 }\n')
+    targets = load_targets(tmp_path / "dataset.toml")
+    assert targets[0].span_to_thickness == pytest.approx(3.6)
+    [beam] = [scene.with_overrides(condition_overrides(scene, t)) for t in targets]
+    # A square section of 13 mean diameters (the scene's 60 nm cell is thinner), span / thickness 3.6, same density.
+    side = 13 * 2 * 3.75e-9
+    assert beam.structure.box_m == pytest.approx((3.6 * side / 0.8, side, side))
+    assert beam.structure.particles == round(150 * (3.6 * side / 0.8) * side ** 2 / 6e-8 ** 3)
+    assert beam.get("protocol").kind == "flexure" and beam.get("protocol").target_strain == pytest.approx(0.09)
+    [record] = run_scenes([beam])
+    summary = record["summary"]
+    (tmp_path / "dataset.toml").write_text((tmp_path / "dataset.toml").read_text().replace(
+        "flexural_modulus_pa = 1.0e8, flexural_strength_pa = 1.0e7",
+        f"flexural_modulus_pa = {summary['flexural_modulus_pa']!r}, flexural_strength_pa = {summary['flexural_strength_pa']!r}"))
+    comparison = compare(scene, load_targets(tmp_path / "dataset.toml"))
+    assert [b.quantity for b in comparison.blocks] == ["flexural_modulus_pa", "flexural_strength_pa"]
+    assert np.allclose(comparison.residuals, 0.0, atol=1e-6 * summary["flexural_strength_pa"])

@@ -1,8 +1,9 @@
 """Three-point bending: the rollers' placement, a bonded lattice beam against Euler-Bernoulli beam
-theory, and a DLCA beam through the whole pipeline (summary, events, scene validation)."""
+theory, and a DLCA beam through the whole pipeline (summary, events, recording, scene validation)."""
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from aerowarp.api import simulate
 from aerowarp.dem.model import Model
@@ -98,3 +99,18 @@ def test_dlca_beam_in_three_point_bending_end_to_end():
 def test_flexure_needs_free_sides():
     with pytest.raises(InputError, match="lateral"):
         parse_scene({**BEAM_SCENE, "protocol": {**BEAM_SCENE["protocol"], "lateral": "periodic"}}, "beam.toml")
+
+
+def test_recording_and_snapshot_show_the_rollers(tmp_path):
+    from test_record_rerun import rrd_rows
+
+    from aerowarp.record.rerun_recorder import RerunRecorder
+    from aerowarp.record.snapshots import SnapshotRecorder
+
+    scene = parse_scene({**BEAM_SCENE, "protocol": {**BEAM_SCENE["protocol"], "target_strain": 0.01}}, "tiny_beam.toml")
+    recorders = [RerunRecorder(tmp_path / "bend.rrd", every_steps=2000), SnapshotRecorder(tmp_path, (0.01,), window_size=(300, 240))]
+    simulate(scene, recorders=recorders)
+    rows = rrd_rows(tmp_path / "bend.rrd")["specimen/platens"]
+    assert rows["rows"] >= 2 and rows["instances"]["Cylinders3D:radii"] == 3 * rows["rows"]
+    image = np.asarray(Image.open(tmp_path / "snapshot_001.png").convert("L"))
+    assert image.std() > 10.0

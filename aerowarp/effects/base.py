@@ -50,6 +50,7 @@ TEST_DESIGNS = {
     "surface_area": "BET specific surface area after unloading from 30, 45 and 77 % strain (thesis Table 4)",
     "detachments": "a count of fragments flying off the specimen (detachment events, thesis Fig. 27)",
     "room_temperature": "compression at the reference rate and room temperature",
+    "flexure": "three-point bending to failure, a tension-dominated failure (thesis §6.2, Table 5)",
 }
 """Test designs an effect can show in; the diagnosis proposes them to separate ambiguous effects."""
 

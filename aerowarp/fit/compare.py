@@ -1,7 +1,8 @@
 """Compare a scene with measurements: simulate every measured test at its own conditions, align, report.
 
 ``compare(scene, dataset)`` simulates each target of the dataset (:mod:`aerowarp.fit.targets`) at its
-strain rate, temperature and protocol (monotonic or cyclic, to its largest strain), aligns the
+strain rate, temperature and protocol (monotonic or cyclic compression to its largest strain, or
+three-point bending of a beam to its failure strain), aligns the
 simulated curve to the measured points (by strain on a monotonic curve, branch by branch between the
 strain reversals on a cyclic one), computes the features where the dataset gives features (modulus,
 strength, failure strain via :mod:`aerowarp.lab.compression`) and the observables beyond stress where
@@ -43,7 +44,9 @@ def condition_overrides(scene: Scene, target: Target, margin: float = 0.01) -> d
     ``protocol.strain_rate_per_s`` [1/s] and ``protocol.temperature_c`` [°C] from the test; a monotonic
     test runs to its largest strain plus ``margin`` [1], rounded up to 0.01 (``target_strain``), a cyclic
     one through the measured strain reversals rounded to 0.001 (``kind = "cyclic"``, ``cyclic_strains``):
-    datasets of the same design then share cached model runs.
+    datasets of the same design then share cached model runs. A flexure test bends a beam cut from the
+    scene's cell at the same density, with the test's span over thickness and a section of at least
+    ``MIN_BEAM_DIAMETERS`` particle diameters (``protocols.flexure.beam_cell``).
     """
     out: dict[str, Any] = {}
     for name in ("strain_rate_per_s", "temperature_c"):
@@ -52,9 +55,18 @@ def condition_overrides(scene: Scene, target: Target, margin: float = 0.01) -> d
     if target.kind == "cyclic_compression":
         out["protocol.kind"] = "cyclic"
         out["protocol.cyclic_strains"] = [round(float(e), 3) for e in target.turning_strains]
-    else:
-        out["protocol.kind"] = "compression"
-        out["protocol.target_strain"] = float(min(math.ceil(100 * (target.max_strain + margin)) / 100, 0.95))
+        return out
+    out["protocol.kind"] = "compression"
+    out["protocol.target_strain"] = float(min(math.ceil(100 * (target.max_strain + margin)) / 100, 0.95))
+    if target.kind == "flexure":
+        from ..api import scene_protocol
+        from ..protocols.flexure import MIN_BEAM_DIAMETERS, THESIS_SPAN_TO_THICKNESS, beam_cell
+
+        box, particles = beam_cell(scene.structure.box_m, scene.structure.particles,
+                                   target.span_to_thickness or THESIS_SPAN_TO_THICKNESS, scene_protocol(scene).span_fraction,
+                                   MIN_BEAM_DIAMETERS * 2.0 * scene.structure.radius_mean_m)
+        out.update({"protocol.kind": "flexure", "protocol.lateral": "free", "structure.box_m": box,
+                    "structure.particles": particles})
     return out
 
 
@@ -146,9 +158,9 @@ def predict_block(block: Block, target: Target, record: Mapping[str, Any]) -> np
     name = block.quantity
     loading = np.concatenate([[True], strain[1:] > np.maximum.accumulate(strain)[:-1]])
     e_load, s_load = strain[loading], stress[loading]
-    if name == "modulus_pa":
+    if name in ("modulus_pa", "flexural_modulus_pa"):
         return np.array([compression.initial_modulus(e_load, s_load, target.modulus_max_strain)])
-    if name == "strength_pa":
+    if name in ("strength_pa", "flexural_strength_pa"):
         return np.array([compression.strength(e_load, s_load)[0]])
     if name == "failure_strain":
         return np.array([compression.failure_strain(e_load, s_load)])
@@ -239,7 +251,7 @@ def load_targets(dataset_path, noise: NoiseModel = NoiseModel(), tests: list[str
     targets = build_targets(load_dataset(dataset_path), noise, tests)
     if not simulated_targets(targets):
         raise InputError(str(dataset_path), "test", "no test can be compared with a simulation",
-                         "give compression or cyclic_compression tests with a curve or modulus/strength/failure-strain features")
+                         "give compression, cyclic_compression or flexure tests with a curve or modulus/strength/failure-strain features")
     return targets
 
 
@@ -303,6 +315,9 @@ def plot_target(path: Path, target: Target, blocks: Sequence[Block], predicted: 
             bottom.plot(block.strain[unloading], (block.measured - p)[unloading] / 1e6, "o", mfc="none", mec="C1", ms=4, label="unloading")
         bottom.fill_between(block.strain, -block.sigma / 1e6, block.sigma / 1e6, color="C0", alpha=0.2, label="noise (1 sigma)")
         bottom.axhline(0, color="k", lw=0.5)
+    else:   # features only: the simulated curve they were read from
+        sim = record["curve"]
+        top.plot(sim["strain"], np.asarray(sim["stress_pa"]) / 1e6, "C3-", lw=1.2, label="simulated")
     features = [(b, p) for b, p in zip(blocks, predicted) if b.kind == "feature"]
     if features:
         lines = [f"{b.quantity}: measured {b.measured[0]:.4g} ± {b.sigma[0]:.2g}, simulated {p[0]:.4g}" for b, p in features]

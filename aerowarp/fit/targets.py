@@ -26,16 +26,16 @@ from ..lab.dataset import OBSERVABLE_COLUMNS
 from .regimes import Regimes, detect_regimes
 from .residuals import Block, correlation_length_from_deviations, path_coordinate, shift_fraction_from_deviations, smooth_positive
 
-SIMULATED_KINDS = ("compression", "cyclic_compression")
-CURVE_FEATURES = ("modulus_pa", "strength_pa", "failure_strain")
-"""Features computed from a simulated stress-strain curve (aerowarp.lab.compression)."""
+SIMULATED_KINDS = ("compression", "cyclic_compression", "flexure")
+CURVE_FEATURES = ("modulus_pa", "strength_pa", "failure_strain", "flexural_modulus_pa", "flexural_strength_pa")
+"""Features computed from a simulated stress-strain curve (aerowarp.lab.compression); a flexure run's
+curve is its bottom-fibre stress against its bending strain."""
 OBSERVABLE_FEATURES = {
     "bet_surface_area_m2_per_kg": "specific_surface_area_m2_per_kg",
     "broken_bond_fraction": "broken_bond_fraction",
     "poisson_ratio": "poisson_ratio",
 }
 """Measured feature -> the simulated curve column (at ``applied_strain``) or summary key it is compared with."""
-FEATURE_REGIME = {"modulus_pa": "elastic"}
 RESOLUTION = {"lateral_strain": 1e-4, "broken_bond_fraction": 1e-3}
 """Smallest meaningful value [1] of an observable curve: the floor of its scale and of its replicate spread,
 so that a curve that stays at zero (no acoustic events in any replicate) still has a finite noise."""
@@ -68,6 +68,7 @@ class Target:
     regimes: Regimes | None
     skipped: dict
     modulus_max_strain: float | None
+    span_to_thickness: float | None = None       # flexure: the specimen's support span over its thickness [1]
 
 
 def _turning_strains(strain: np.ndarray) -> tuple[float, ...]:
@@ -191,8 +192,10 @@ def build_targets(dataset, noise: NoiseModel = NoiseModel(), tests: list[str] | 
             if name in CURVE_FEATURES:
                 label = f"feature:{name}"
                 blocks.append(_feature_block(lead.id, name, feature, noise, label, 0.0))
+                to_failure = 1.02 * float(lead.features["failure_strain"].mean) if "failure_strain" in lead.features else 0.0
                 needed = {"modulus_pa": 2.0 * (modulus_bound or THESIS_LINEAR_BOUND),
-                          "strength_pa": 1.02 * float(lead.features["failure_strain"].mean) if "failure_strain" in lead.features else 0.0,
+                          "flexural_modulus_pa": 2.0 * (modulus_bound or THESIS_LINEAR_BOUND),
+                          "strength_pa": to_failure, "flexural_strength_pa": to_failure,
                           "failure_strain": 1.02 * float(feature.mean)}[name]
                 max_strain = max(max_strain, needed)
             elif name in OBSERVABLE_FEATURES:
@@ -204,8 +207,11 @@ def build_targets(dataset, noise: NoiseModel = NoiseModel(), tests: list[str] | 
             targets.append(Target(lead.id, [t.id for t in group], lead.kind, dict(lead.conditions), 0.0, (), [], None, [],
                                   None, {lead.id: "nothing comparable (no curve, no modulus/strength/failure strain)"}, None))
             continue
+        aspect = None
+        if lead.kind == "flexure" and {"span_m", "thickness_m"} <= set(lead.specimen):
+            aspect = float(f'{lead.specimen["span_m"] / lead.specimen["thickness_m"]:.2g}')   # beams of one design share runs
         targets.append(Target(lead.id, [t.id for t in group], lead.kind, dict(lead.conditions), max_strain, turning, blocks,
-                              curve, curves, regimes, skipped, modulus_bound))
+                              curve, curves, regimes, skipped, modulus_bound, aspect))
     return targets
 
 
@@ -245,6 +251,8 @@ def designs_present(targets: list[Target]) -> list[str]:
             present.add("unloading")
         if t.max_strain > 0.6:
             present.add("densification")
+        if t.kind == "flexure":
+            present.add("flexure")
         if any(b.quantity == "bet_surface_area_m2_per_kg" for b in t.blocks):
             present.add("surface_area")
     return sorted(present)

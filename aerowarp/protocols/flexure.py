@@ -39,6 +39,29 @@ def beam_of(specimen, span_fraction: float) -> Beam:
                 centre_x_m=0.5 * length)
 
 
+THESIS_SPAN_TO_THICKNESS = 0.050 / 0.0139
+"""Table 5's beams: span 50 mm over a square section of 13.9 mm (§4.2) [1]."""
+
+
+MIN_BEAM_DIAMETERS = 13.0
+"""Least beam thickness and width, in mean particle diameters [1]. A DLCA cell cut free at its sides must
+be this thick to hold together as one bonded beam: at the thesis's solid fraction, 6.7 diameters leave
+the largest bonded piece 46 % of the particles, spanning 70 % of the length (seed 1); 13.3 diameters
+(Table 7's 100 nm) leave 76 %, spanning the whole length."""
+
+
+def beam_cell(box_m, particles: int, span_to_thickness: float, span_fraction: float,
+              min_thickness_m: float = 0.0) -> tuple[list[float], int]:
+    """The DLCA cell [m] and particle count of a beam at the density of a compression cell: a square
+    section of the cell's x size (at least ``min_thickness_m``) for width (y) and thickness (z), and the
+    length (x) that makes span / thickness = ``span_to_thickness`` with the supports at ``span_fraction``
+    of the length."""
+    x, y, z = (float(v) for v in box_m)
+    side = max(x, min_thickness_m)
+    length = span_to_thickness * side / span_fraction
+    return [length, side, side], max(int(round(particles * length * side * side / (x * y * z))), 2)
+
+
 def roller_positions(positions: np.ndarray, radii: np.ndarray, beam: Beam, roller_radius_m: float,
                      source: str = "scene") -> np.ndarray:
     """Rows (x, z, radius) [m] of the left and right supports and the nose, each just touching the beam:

@@ -163,7 +163,8 @@ def make_frame(solver: Solver, tracker: EventTracker, row: dict) -> Frame:
                  positions_m=np.array(s.x.numpy(), copy=True), radii_m=spec.radii, particle_state=tracker.state.copy(),
                  bonds=spec.bonds[intact], bond_stress_ratio=np.array(ratio, copy=True),
                  platens_z_m=(float(platen[P_Z_BOTTOM]), float(platen[P_Z_TOP])), box_m=box,
-                 scalars={k: float(v) for k, v in row.items() if not k.startswith("_")})
+                 scalars={k: float(v) for k, v in row.items() if not k.startswith("_")},
+                 rollers_m=solver.rollers.read()[:, :3] if s.roller_count else None)
 
 
 def run_protocol(solver: Solver, protocol: StrainPath, recorders: Sequence[Recorder] = (), progress: bool = False,

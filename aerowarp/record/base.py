@@ -53,7 +53,8 @@ class Frame:
     bonds (B,2) intact bond pairs, bond_stress_ratio (B,) [1] max(sigma/sigma_c, tau/tau_c),
     platens_z_m (bottom, top) [m], box_m (3,) [m] lateral extent for drawing, and ``scalars``:
     the logged quantities of this step (stress_pa, strain, intact_bonds, contacts,
-    kinetic_energy_j, ...), the same row that goes into ``curve.csv``.
+    kinetic_energy_j, ...), the same row that goes into ``curve.csv``. In three-point bending the
+    rollers load the specimen instead of the platens: ``rollers_m`` (k,3) centre x, z and radius [m].
     """
 
     step: int
@@ -67,6 +68,7 @@ class Frame:
     platens_z_m: tuple[float, float]
     box_m: np.ndarray
     scalars: Mapping[str, float]
+    rollers_m: np.ndarray | None = None
 
 
 class Recorder:

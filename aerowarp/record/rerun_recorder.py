@@ -7,7 +7,7 @@ Entity paths (documented in the README; :data:`ENTITY_PATHS` is the list the tes
 ``specimen/particles``         Points3D every K steps: positions and radii [nm], class id = state
                                (0 backbone, 1 dead end, 2 detached, 3 unbonded; legend in the viewer)
 ``specimen/bonds``             LineStrips3D every K steps: intact bonds, coloured by stress/strength
-``specimen/platens``           Boxes3D every K steps: the bottom and top platens [nm]
+``specimen/platens``           Boxes3D every K steps: the bottom and top platens [nm] (Cylinders3D: the rollers of a bend)
 ``specimen/broken_bonds``      Points3D every K steps: every bond broken so far, at the current
                                midpoint of its two particles, coloured by mode
 ``events/bond_breaks``         Points3D at the step of each break: bond centre [nm], class id = mode
@@ -39,7 +39,7 @@ import rerun as rr
 from . import colors
 from .base import PARTICLE_STATE_NAMES, BondBreak, Detachment, Frame, Recorder
 from .blueprint import recording_blueprint
-from .scene_geometry import platen_boxes_m
+from .scene_geometry import fixture_corners_m, platen_boxes_m, roller_cylinders_m
 
 NM_PER_M = 1e9
 STRAIN_TIMELINE_PER_UNIT = 1_000_000  # the ``strain`` timeline counts micro-strain
@@ -145,7 +145,14 @@ class RerunRecorder(Recorder):
         bonds = np.asarray(frame.bonds, dtype=np.int64).reshape(-1, 2)
         log("specimen/bonds", rr.LineStrips3D(positions[bonds], radii=0.25 * float(np.min(frame.radii_m)) * NM_PER_M,
                                               colors=colors.stress_ratio_colors(frame.bond_stress_ratio)))
-        log("specimen/platens", rr.Boxes3D(**platen_boxes_nm(frame)))
+        if frame.rollers_m is not None:
+            centres, radii, length = roller_cylinders_m(frame)
+            log("specimen/platens", rr.Cylinders3D(lengths=[length * NM_PER_M] * len(radii), radii=radii * NM_PER_M,
+                                                   centers=centres * NM_PER_M, colors=[colors.PLATEN_RGB] * len(radii),
+                                                   rotation_axis_angles=[rr.RotationAxisAngle(axis=(1, 0, 0), degrees=90)] * len(radii),
+                                                   fill_mode=rr.components.FillMode.Solid))
+        else:
+            log("specimen/platens", rr.Boxes3D(**platen_boxes_nm(frame)))
         if self._broken_pairs:
             pairs = np.array(self._broken_pairs, dtype=np.int64)
             midpoints = 0.5 * (positions[pairs[:, 0]] + positions[pairs[:, 1]])
@@ -191,9 +198,8 @@ class RerunRecorder(Recorder):
 
 
 def specimen_bounds_nm(frame: Frame) -> tuple[np.ndarray, np.ndarray]:
-    """(lo, hi) [nm] of the particles and platens of a frame: where the 3D camera looks."""
-    centres, half = platen_boxes_m(frame)
-    points = np.vstack([np.asarray(frame.positions_m).reshape(-1, 3), centres - half, centres + half]) * NM_PER_M
+    """(lo, hi) [nm] of the particles and the fixture of a frame: where the 3D camera looks."""
+    points = np.vstack([np.asarray(frame.positions_m).reshape(-1, 3), fixture_corners_m(frame)]) * NM_PER_M
     return points.min(axis=0), points.max(axis=0)
 
 

@@ -1,4 +1,5 @@
-"""Geometry shared by the 3D views (rerun, pyvista, VTK): the platens as boxes."""
+"""Geometry shared by the 3D views (rerun, pyvista, VTK): the platens as boxes, the rollers of a
+three-point bend as cylinders along y."""
 
 from __future__ import annotations
 
@@ -28,3 +29,22 @@ def platen_boxes_m(frame: Frame) -> tuple[np.ndarray, np.ndarray]:
     half = np.array([width[0] / 2, width[1] / 2, thickness / 2])
     centres = np.array([[*centre_xy, bottom - thickness / 2], [*centre_xy, top + thickness / 2]])
     return centres, np.vstack([half, half])
+
+
+def roller_cylinders_m(frame: Frame) -> tuple[np.ndarray, np.ndarray, float]:
+    """Centres (k,3) [m], radii (k,) [m] and the common length [m] of a frame's rollers: cylinders along y,
+    10 % longer than the specimen is wide, centred on it."""
+    rollers = np.asarray(frame.rollers_m, dtype=np.float64).reshape(-1, 3)
+    width = float(np.asarray(frame.box_m, dtype=np.float64)[1])
+    centres = np.column_stack([rollers[:, 0], np.full(len(rollers), 0.5 * width), rollers[:, 1]])
+    return centres, rollers[:, 2], 1.1 * width
+
+
+def fixture_corners_m(frame: Frame) -> np.ndarray:
+    """Points (2k,3) [m] bounding the loading fixture: the platens, or the rollers."""
+    if frame.rollers_m is not None:
+        centres, radii, length = roller_cylinders_m(frame)
+        half = np.column_stack([radii, np.full(len(radii), 0.5 * length), radii])
+    else:
+        centres, half = platen_boxes_m(frame)
+    return np.vstack([centres - half, centres + half])

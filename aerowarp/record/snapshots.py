@@ -17,7 +17,7 @@ import numpy as np
 from . import colors
 from .base import BACKBONE, DEAD_END, DETACHED, UNBONDED, Frame, Recorder
 from .options import snapshot_name
-from .scene_geometry import platen_boxes_m
+from .scene_geometry import platen_boxes_m, roller_cylinders_m
 
 NM_PER_M = 1e9
 DETACHED_SCALE = 1.25      # detached spheres are drawn 25 % larger
@@ -69,9 +69,13 @@ def _fitted_camera(meshes, window_size) -> list:
 
 
 def _frame_meshes(frame: Frame) -> list:
-    """Spheres and platen boxes of a frame [nm]."""
+    """Spheres and the fixture of a frame [nm]: platen boxes, or roller cylinders."""
     pv = _pyvista()
     meshes = [sphere_mesh(frame.positions_m, frame.radii_m, frame.particle_state)]
+    if frame.rollers_m is not None:
+        centres, radii, length = roller_cylinders_m(frame)
+        return meshes + [pv.Cylinder(center=c * NM_PER_M, direction=(0.0, 1.0, 0.0), radius=r * NM_PER_M,
+                                     height=length * NM_PER_M, resolution=48) for c, r in zip(centres, radii)]
     centres, half = platen_boxes_m(frame)
     for c, h in zip(centres * NM_PER_M, half * NM_PER_M):
         meshes.append(pv.Box((c[0] - h[0], c[0] + h[0], c[1] - h[1], c[1] + h[1], c[2] - h[2], c[2] + h[2])))
