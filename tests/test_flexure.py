@@ -101,7 +101,7 @@ def test_flexure_needs_free_sides():
         parse_scene({**BEAM_SCENE, "protocol": {**BEAM_SCENE["protocol"], "lateral": "periodic"}}, "beam.toml")
 
 
-def test_recording_and_snapshot_show_the_rollers(tmp_path):
+def test_recording_and_snapshot_show_the_rollers_and_the_run_is_deterministic(tmp_path):
     from test_record_rerun import rrd_rows
 
     from aerowarp.record.rerun_recorder import RerunRecorder
@@ -109,7 +109,8 @@ def test_recording_and_snapshot_show_the_rollers(tmp_path):
 
     scene = parse_scene({**BEAM_SCENE, "protocol": {**BEAM_SCENE["protocol"], "target_strain": 0.01}}, "tiny_beam.toml")
     recorders = [RerunRecorder(tmp_path / "bend.rrd", every_steps=2000), SnapshotRecorder(tmp_path, (0.01,), window_size=(300, 240))]
-    simulate(scene, recorders=recorders)
+    recorded = simulate(scene, recorders=recorders)
+    np.testing.assert_array_equal(simulate(scene).curve["stress_pa"], recorded.curve["stress_pa"])   # deterministic, unrecorded alike
     rows = rrd_rows(tmp_path / "bend.rrd")["specimen/platens"]
     assert rows["rows"] >= 2 and rows["instances"]["Cylinders3D:radii"] == 3 * rows["rows"]
     image = np.asarray(Image.open(tmp_path / "snapshot_001.png").convert("L"))

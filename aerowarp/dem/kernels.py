@@ -328,17 +328,21 @@ def eval_rollers(x: wp.array(dtype=vec3d), radius: wp.array(dtype=f64), force: w
     xi = x[i]
     r = radius[i]
     total = vec3d()
+    touching = int(0)
     for k in range(rollers):
         o = k * ROLLER_SLOTS
         d = vec3d(xi[0] - roller[o + R_X], f64(0.0), xi[2] - roller[o + R_Z])
-        distance = wp.length(d)
-        overlap = r + roller[o + R_RADIUS] - distance
-        if overlap > f64(0.0) and distance > f64(0.0):
-            f = linear_normal_force(p.wall_kn, overlap, f64(0.0), r) / distance * d
-            total = total + f
-            wp.atomic_add(roller, o + R_FX, -f[0])
-            wp.atomic_add(roller, o + R_FZ, -f[2])
-    force[i] = force[i] + total
+        reach = r + roller[o + R_RADIUS]
+        if wp.dot(d, d) < reach * reach:
+            distance = wp.length(d)
+            if distance > f64(0.0):
+                f = linear_normal_force(p.wall_kn, reach - distance, f64(0.0), r) / distance * d
+                total = total + f
+                touching += 1
+                wp.atomic_add(roller, o + R_FX, -f[0])
+                wp.atomic_add(roller, o + R_FZ, -f[2])
+    if touching > 0:
+        force[i] = force[i] + total
 
 
 @wp.kernel

@@ -45,9 +45,10 @@ THESIS_SPAN_TO_THICKNESS = 0.050 / 0.0139
 
 MIN_BEAM_DIAMETERS = 13.0
 """Least beam thickness and width, in mean particle diameters [1]. A DLCA cell cut free at its sides must
-be this thick to hold together as one bonded beam: at the thesis's solid fraction, 6.7 diameters leave
-the largest bonded piece 46 % of the particles, spanning 70 % of the length (seed 1); 13.3 diameters
-(Table 7's 100 nm) leave 76 %, spanning the whole length."""
+be this thick to hold together as one bonded beam. At the thesis's solid fraction and span / thickness
+3.6 (seeds 1-4): with 8 diameters the largest bonded piece holds 17-35 % of the particles and spans the
+length on no seed, with 10 diameters 31-69 % and spans it on 2 of 4, with 13 diameters 72-79 % and
+spans it on all 4."""
 
 
 def beam_cell(box_m, particles: int, span_to_thickness: float, span_fraction: float,
