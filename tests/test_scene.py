@@ -1,5 +1,7 @@
 """The scene loader: validation names the file, the field and the fix."""
 
+from pathlib import Path
+
 import pytest
 
 from aerowarp.errors import InputError
@@ -78,3 +80,9 @@ def test_presets_inherit_the_thesis_scene():
     assert load_scene("scenes/sensitivity_kn.toml").get("material").ks_n_per_m == 140.0
     small = load_scene("scenes/thesis_compression_small.toml")
     assert small.structure.particles == 300 and small.get("material") == thesis.get("material")
+
+
+@pytest.mark.parametrize("path", sorted(Path("scenes").glob("*.toml")), ids=lambda p: p.name)
+def test_every_shipped_scene_loads(path):
+    scene = load_scene(path)
+    assert scene.name and scene.structure.particles > 0

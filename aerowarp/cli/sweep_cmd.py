@@ -61,6 +61,11 @@ def register(subparsers) -> None:
                         help="every combination of the values (default: one parameter at a time)")
     parser.add_argument("--seeds", type=int, default=None, metavar="K",
                         help="repeat every point over K structure seeds and report the spread (default: [sweep] seeds or 1)")
+    parser.add_argument("--sobol", type=int, default=None, metavar="N",
+                        help="instead: a global sensitivity study, Sobol indices over the box [min, max] of each --vary "
+                             "(log-uniform where it spans a decade), N (a power of two) x (parameters + 2) runs "
+                             "(default: the scene's [sweep] sobol, 0 = none)")
+    parser.add_argument("--sobol-seed", type=int, default=0, metavar="S", help="seed of the Sobol' sequence (default 0)")
     add_executor_arguments(parser)
     parser.set_defaults(func=run_sweep_command)
 
@@ -74,6 +79,9 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     specs = args.vary or (list(study.vary) if study else [])
     source = "--vary" if args.vary else f"{scene.source} [sweep] vary"
     varies = [parse_vary(spec, scene, source) for spec in specs]
+    samples = args.sobol if args.sobol is not None else (study.sobol if study else 0)
+    if samples:
+        return _run_sobol(args, scene, varies, samples)
     grid = args.grid if args.grid is not None else (study.grid if study else False)
     seeds = args.seeds if args.seeds is not None else (study.seeds if study else 1)
     sweep_points(scene, varies, grid, seeds)          # refuse a bad sweep before starting any worker
@@ -94,6 +102,36 @@ def run_sweep_command(args: argparse.Namespace) -> int:
                   f"  (log-log exponent {row['exponent']:.3g})")
     print(f"results: {args.out}/ (runs.csv, points.csv, slopes.csv, sweep.json, curves/, "
           f"{', '.join(p.name for p in figures) or 'no figures'})")
+    if cache_folder is not None:
+        print(f"run cache: {cache_folder}")
+    return 0
+
+
+def _run_sobol(args: argparse.Namespace, scene, varies, samples: int) -> int:
+    import json
+
+    from ..fit.sobol import factors_of, run_sobol, saltelli_design, summary_of, write_sobol_outputs
+
+    saltelli_design(len(factors_of(varies)), samples, args.sobol_seed)   # refuse a bad study before any worker
+    with executor_from_args(args) as executor:
+        print(f"aerowarp sweep --sobol: {scene.name}: {', '.join(v.name for v in varies)}, "
+              f"{samples * (len(varies) + 2)} runs; executor: {executor.describe()}", file=sys.stderr)
+        outcome = run_sobol(scene, varies, executor, samples, args.sobol_seed)
+        cache_folder = executor.cache.folder if executor.cache is not None else None
+    with atomic_dir(args.out, overwrite=args.overwrite) as tmp:
+        figures = write_sobol_outputs(outcome, tmp)
+        (tmp / "sobol.json").write_text(json.dumps(summary_of(outcome), indent=2, default=float) + "\n")
+    stats = outcome.stats
+    print(f"{stats.total} runs: {stats.executed} simulated ({stats.backend}), {stats.cached} from the cache, "
+          f"{stats.wall_s:.1f} s", file=sys.stderr)
+    for row in outcome.indices:
+        if row["feature"] in ("modulus_pa", "stress_at_77_pa"):
+            print(f"  {row['feature']}: {row['parameter']}: S = {row['first_order']:.2f} "
+                  f"[{row['first_order_low']:.2f}, {row['first_order_high']:.2f}], "
+                  f"S_T = {row['total_order']:.2f} [{row['total_order_low']:.2f}, {row['total_order_high']:.2f}]")
+    for name, why in outcome.skipped.items():
+        print(f"  {name}: no indices ({why})")
+    print(f"results: {args.out}/ (sobol.csv, sobol_runs.csv, sobol.json, {', '.join(p.name for p in figures) or 'no figure'})")
     if cache_folder is not None:
         print(f"run cache: {cache_folder}")
     return 0
