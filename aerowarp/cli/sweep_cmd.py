@@ -93,24 +93,19 @@ def run_sweep_command(args: argparse.Namespace) -> int:
         cache_folder = executor.cache.folder if executor.cache is not None else None
     with atomic_dir(args.out, overwrite=args.overwrite) as tmp:
         figures = write_sweep_outputs(outcome, tmp)
-    stats = outcome.stats
-    print(f"{stats.total} runs: {stats.executed} simulated ({stats.backend}), {stats.cached} from the cache, "
-          f"{stats.wall_s:.1f} s", file=sys.stderr)
+    _print_run_stats(outcome.stats)
     for row in outcome.slopes:
         if row["feature"] in ("modulus_pa", "stress_at_77_pa"):
             print(f"  d {row['feature']} / d {row['parameter']} = {row['slope']:.4g} {row['slope_unit']}"
                   f"  (log-log exponent {row['exponent']:.3g})")
     print(f"results: {args.out}/ (runs.csv, points.csv, slopes.csv, sweep.json, curves/, "
           f"{', '.join(p.name for p in figures) or 'no figures'})")
-    if cache_folder is not None:
-        print(f"run cache: {cache_folder}")
+    _print_cache(cache_folder)
     return 0
 
 
 def _run_sobol(args: argparse.Namespace, scene, varies, samples: int) -> int:
-    import json
-
-    from ..fit.sobol import factors_of, run_sobol, saltelli_design, summary_of, write_sobol_outputs
+    from ..fit.sobol import factors_of, run_sobol, saltelli_design, write_sobol_outputs
 
     saltelli_design(len(factors_of(varies)), samples, args.sobol_seed)   # refuse a bad study before any worker
     with executor_from_args(args) as executor:
@@ -120,10 +115,7 @@ def _run_sobol(args: argparse.Namespace, scene, varies, samples: int) -> int:
         cache_folder = executor.cache.folder if executor.cache is not None else None
     with atomic_dir(args.out, overwrite=args.overwrite) as tmp:
         figures = write_sobol_outputs(outcome, tmp)
-        (tmp / "sobol.json").write_text(json.dumps(summary_of(outcome), indent=2, default=float) + "\n")
-    stats = outcome.stats
-    print(f"{stats.total} runs: {stats.executed} simulated ({stats.backend}), {stats.cached} from the cache, "
-          f"{stats.wall_s:.1f} s", file=sys.stderr)
+    _print_run_stats(outcome.stats)
     for row in outcome.indices:
         if row["feature"] in ("modulus_pa", "stress_at_77_pa"):
             print(f"  {row['feature']}: {row['parameter']}: S = {row['first_order']:.2f} "
@@ -132,6 +124,15 @@ def _run_sobol(args: argparse.Namespace, scene, varies, samples: int) -> int:
     for name, why in outcome.skipped.items():
         print(f"  {name}: no indices ({why})")
     print(f"results: {args.out}/ (sobol.csv, sobol_runs.csv, sobol.json, {', '.join(p.name for p in figures) or 'no figure'})")
-    if cache_folder is not None:
-        print(f"run cache: {cache_folder}")
+    _print_cache(cache_folder)
     return 0
+
+
+def _print_run_stats(stats) -> None:
+    print(f"{stats.total} runs: {stats.executed} simulated ({stats.backend}), {stats.cached} from the cache, "
+          f"{stats.wall_s:.1f} s", file=sys.stderr)
+
+
+def _print_cache(folder) -> None:
+    if folder is not None:
+        print(f"run cache: {folder}")

@@ -14,6 +14,7 @@ indices describe one structure; its seed-to-seed scatter is not part of the vari
 from __future__ import annotations
 
 import dataclasses
+import json
 import warnings
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -131,11 +132,13 @@ def run_sobol(scene: Scene, varies: Sequence[Vary], executor: Executor, samples:
 
 def write_sobol_outputs(outcome: SobolOutcome, folder: Path) -> list[Path]:
     """``sobol.csv`` (indices with 95 % bootstrap intervals), ``sobol_runs.csv`` (the design and the
-    features of every run) and ``sobol.png`` (first-order and total indices per feature)."""
+    features of every run), ``sobol.json`` (:func:`summary_of`) and ``sobol.png`` (first-order and total
+    indices per feature); returns the figures written."""
     from .plots import _pyplot
 
     folder = Path(folder)
     write_csv(folder / "sobol.csv", outcome.indices)
+    (folder / "sobol.json").write_text(json.dumps(summary_of(outcome), indent=2, default=float) + "\n")
     names = [f.vary.name for f in outcome.factors]
     write_csv(folder / "sobol_runs.csv", [dict(zip(names, map(float, row)), **features(record))
                                           for row, record in zip(outcome.settings, outcome.records)])
