@@ -64,7 +64,7 @@ def make_protocol(params: ProtocolParams, model: Model) -> StrainPath:
     else:
         gauge, closing = spec.height_m, StrainPath.closing_per_speed
     speed = params.platen_speed(model.dt, gauge, closing)
-    ramp = params.ramp_steps(model.dt, closing * speed * model.dt / gauge)
+    ramp = params.ramp_steps(closing * speed * model.dt / gauge)
     if params.kind == "flexure":
         return ThreePointBending(beam, params.strain_path, speed, ramp, params.poisson_ratio)
     return StrainPath(params.strain_path, speed, ramp)

@@ -1,7 +1,7 @@
 """Which effects can a test design detect at all? Signature against structure-seed scatter, per effect.
 
 Usage:  python benchmarks/effect_signatures.py [--particles 300] [--seeds 8] [--speed M_S] [--mass-scaling]
-        [--executor local] [--workers 2] [--cache DIR] [--json out.json]
+        [--flexure] [--scene SCENE] [--executor local] [--workers 2] [--cache DIR] [--json out.json]
 
 For the hidden-effect benchmark's model and design (aerowarp/fit/selftest.py: CI_SCENE, DESIGN) it runs the
 base model and every effect at its probe strength on the same ``--seeds`` structure seeds (common random
@@ -15,6 +15,8 @@ needs many replicates to be seen, whatever the statistics. A perturbation that o
 trajectories (DEM chaos) still shows about 1/sqrt(seeds) (the "chaos floor" printed), so read ratios near
 it as no signature. ``--speed`` and ``--mass-scaling`` change the loading, to see how the signatures
 depend on whether the test is quasi-static (the run summaries' inertial number is printed too).
+``--flexure`` replaces the design by one three-point bend to 6 % bending strain of Table 5's beam cut from
+the model at its density (``aerowarp.fit.compare.flexure_overrides``: ~5000 particles whatever the model's size).
 """
 
 import argparse
@@ -50,7 +52,7 @@ def main() -> int:
     from aerowarp.effects.base import list_effects
     from aerowarp.fit import selftest
     from aerowarp.fit.cache import RunCache
-    from aerowarp.fit.compare import run_scenes
+    from aerowarp.fit.compare import flexure_overrides, run_scenes
     from aerowarp.fit.executor import Executor
     from aerowarp.fit.residuals import path_coordinate
 
@@ -59,6 +61,10 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=8, help="structure seeds (common to base and effects)")
     parser.add_argument("--speed", type=float, default=None, help="platen speed [m/s] instead of the CI model's platen step")
     parser.add_argument("--mass-scaling", action="store_true", help="PFC density scaling of the light balls")
+    parser.add_argument("--flexure", action="store_true", help="a three-point bend of Table 5's beam instead of the design")
+    parser.add_argument("--scene", type=Path, default=None,
+                        help="measure this scene (e.g. scenes/thesis_compression_small.toml) instead of the CI model; "
+                             "--particles and --mass-scaling then do not apply, --speed still does")
     parser.add_argument("--executor", choices=("auto", "serial", "local"), default="auto")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--cache", type=Path, default=None, help="run-cache folder kept between invocations")
@@ -66,22 +72,28 @@ def main() -> int:
     args = parser.parse_args()
 
     selftest._register_outside()
-    scene = selftest.model_scene(selftest.ci_scene(args.particles, args.speed, args.mass_scaling))
+    if args.scene is not None:
+        from aerowarp.scene import load_scene
+        scene = load_scene(args.scene, {"protocol.platen_speed_m_s": args.speed} if args.speed else None)
+    else:
+        scene = selftest.model_scene(selftest.ci_scene(args.particles, args.speed, args.mass_scaling))
     effects = [e for e in list_effects()]
     variants = [("base", {})] + [(e.name, {f"effects.{e.name}.{e.strength}": e.probe}) for e in effects]
     seeds = [101 + k for k in range(args.seeds)]
+    design = ([{"id": "flexure", "overrides": flexure_overrides(scene) | {"protocol.target_strain": 0.06}}]
+              if args.flexure else [dict(t, overrides=selftest._test_overrides(t)) for t in selftest.DESIGN])
     keys, scenes = [], []
     for seed in seeds:
         for name, change in variants:
-            for test in selftest.DESIGN:
+            for test in design:
                 keys.append((seed, name, test["id"]))
-                scenes.append(scene.with_overrides(change | selftest._test_overrides(test) | {"structure.seed": seed}))
+                scenes.append(scene.with_overrides(change | test["overrides"] | {"structure.seed": seed}))
     with Executor(backend=args.executor, workers=args.workers, cache=RunCache(args.cache) if args.cache else None) as executor:
         records = dict(zip(keys, run_scenes(scenes, executor, desc="signatures")))
 
     table: dict[str, dict[str, dict[str, float]]] = {}
     inertial = {}
-    for test in selftest.DESIGN:
+    for test in design:
         tid = test["id"]
         lead = records[(seeds[0], "base", tid)]
         grid = np.linspace(0.0, float(np.max(path_coordinate(np.asarray(lead["curve"]["strain"], float)))), 100)
@@ -93,14 +105,15 @@ def main() -> int:
                 table.setdefault(e.name, {}).setdefault(tid, {})[column] = detectability(base, changed, column)
 
     floor = 1.0 / np.sqrt(len(seeds))
-    print(f"{args.particles} particles, {len(seeds)} seeds, loading: "
-          f"{'speed %g m/s' % args.speed if args.speed else 'CI platen step'}{', mass scaling' if args.mass_scaling else ''}; "
+    print(f"{args.scene or f'CI model, {args.particles} particles'}, {len(seeds)} seeds, loading: "
+          f"{'speed %g m/s' % args.speed if args.speed else ('the scene' if args.scene else 'CI platen step')}"
+          f"{', mass scaling' if args.mass_scaling and not args.scene else ''}; "
           f"median inertial number up to 4 %: " + ", ".join(f"{t} {v:.2g}" for t, v in inertial.items()))
     print(f"detectability (signature / seed scatter); chaos floor ~{floor:.2f}")
-    header = f"{'effect':28s}" + "".join(f"{t['id'] + ':' + c.split('_')[0]:>20s}" for t in selftest.DESIGN for c in OBSERVABLES)
+    header = f"{'effect':28s}" + "".join(f"{t['id'] + ':' + c.split('_')[0]:>20s}" for t in design for c in OBSERVABLES)
     print(header)
     for name, per_test in table.items():
-        print(f"{name:28s}" + "".join(f"{per_test[t['id']][c]:20.2f}" for t in selftest.DESIGN for c in OBSERVABLES))
+        print(f"{name:28s}" + "".join(f"{per_test[t['id']][c]:20.2f}" for t in design for c in OBSERVABLES))
     if args.json:
         args.json.write_text(json.dumps({"particles": args.particles, "seeds": len(seeds), "speed_m_s": args.speed,
                                          "mass_scaling": args.mass_scaling, "chaos_floor": floor,

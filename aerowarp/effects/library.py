@@ -244,7 +244,7 @@ PRUNE_DEAD_ENDS = register_effect(Effect(
     meaning="the real network has no load-free dead ends: remove the dangling branches that fly off the model (thesis §6.3, §7)",
     params=PruneParams, strength="fraction", probe=0.3, apply=_apply_prune,
     laws=("structure",), regimes=("elastic", "yield", "plateau"),
-    conditions="every test", shows_in=("detachments", "room_temperature"), touches_structure=True,
+    conditions="every test", shows_in=("detachments", "room_temperature", "flexure"), touches_structure=True,
 ))
 
 
@@ -262,5 +262,5 @@ CLOSE_DEAD_ENDS = register_effect(Effect(
     meaning="dead-end tips are bonded back into loops, so they carry load instead of flying off (thesis §7)",
     params=CloseParams, strength="max_gap_fraction", probe=0.5, apply=_apply_close,
     laws=("structure",), regimes=("elastic", "yield", "plateau"),
-    conditions="every test", shows_in=("detachments", "room_temperature"), touches_structure=True,
+    conditions="every test", shows_in=("detachments", "room_temperature", "flexure"), touches_structure=True,
 ))

@@ -59,15 +59,21 @@ def condition_overrides(scene: Scene, target: Target, margin: float = 0.01) -> d
     out["protocol.kind"] = "compression"
     out["protocol.target_strain"] = float(min(math.ceil(100 * (target.max_strain + margin)) / 100, 0.95))
     if target.kind == "flexure":
-        from ..api import scene_protocol
-        from ..protocols.flexure import MIN_BEAM_DIAMETERS, THESIS_SPAN_TO_THICKNESS, beam_cell
-
-        box, particles = beam_cell(scene.structure.box_m, scene.structure.particles,
-                                   target.span_to_thickness or THESIS_SPAN_TO_THICKNESS, scene_protocol(scene).span_fraction,
-                                   MIN_BEAM_DIAMETERS * 2.0 * scene.structure.radius_mean_m)
-        out.update({"protocol.kind": "flexure", "protocol.lateral": "free", "structure.box_m": box,
-                    "structure.particles": particles})
+        out.update(flexure_overrides(scene, target.span_to_thickness))
     return out
+
+
+def flexure_overrides(scene: Scene, span_to_thickness: float | None = None) -> dict[str, Any]:
+    """Dotted overrides that turn ``scene`` into three-point bending of a beam cut at its density: span over
+    thickness ``span_to_thickness`` [1] (default Table 5's), a section of at least ``MIN_BEAM_DIAMETERS``
+    mean particle diameters (``protocols.flexure.beam_cell``)."""
+    from ..api import scene_protocol
+    from ..protocols.flexure import MIN_BEAM_DIAMETERS, THESIS_SPAN_TO_THICKNESS, beam_cell
+
+    box, particles = beam_cell(scene.structure.box_m, scene.structure.particles,
+                               span_to_thickness or THESIS_SPAN_TO_THICKNESS, scene_protocol(scene).span_fraction,
+                               MIN_BEAM_DIAMETERS * 2.0 * scene.structure.radius_mean_m)
+    return {"protocol.kind": "flexure", "protocol.lateral": "free", "structure.box_m": box, "structure.particles": particles}
 
 
 def simulate_record(payload: Mapping[str, Any]) -> dict[str, Any]:

@@ -21,6 +21,16 @@ from .compression import StrainPath
 
 SUPPORT_LEFT, SUPPORT_RIGHT, NOSE = range(3)
 
+THESIS_SPAN_TO_THICKNESS = 0.050 / 0.0139
+"""Table 5's beams: span 50 mm over a square section of 13.9 mm (§4.2) [1]."""
+
+MIN_BEAM_DIAMETERS = 13.0
+"""Least beam thickness and width, in mean particle diameters [1]. A DLCA cell cut free at its sides must
+be this thick to hold together as one bonded beam. At the thesis's solid fraction and span / thickness
+3.6 (seeds 1-4): with 8 diameters the largest bonded piece holds 17-35 % of the particles and spans the
+length on no seed, with 10 diameters 31-69 % and spans it on 2 of 4, with 13 diameters 72-79 % and
+spans it on all 4."""
+
 
 @dataclasses.dataclass(frozen=True)
 class Beam:
@@ -37,18 +47,6 @@ def beam_of(specimen, span_fraction: float) -> Beam:
     length = float(specimen.box[0])
     return Beam(span_m=span_fraction * length, width_m=float(specimen.box[1]), thickness_m=specimen.height_m,
                 centre_x_m=0.5 * length)
-
-
-THESIS_SPAN_TO_THICKNESS = 0.050 / 0.0139
-"""Table 5's beams: span 50 mm over a square section of 13.9 mm (§4.2) [1]."""
-
-
-MIN_BEAM_DIAMETERS = 13.0
-"""Least beam thickness and width, in mean particle diameters [1]. A DLCA cell cut free at its sides must
-be this thick to hold together as one bonded beam. At the thesis's solid fraction and span / thickness
-3.6 (seeds 1-4): with 8 diameters the largest bonded piece holds 17-35 % of the particles and spans the
-length on no seed, with 10 diameters 31-69 % and spans it on 2 of 4, with 13 diameters 72-79 % and
-spans it on all 4."""
 
 
 def beam_cell(box_m, particles: int, span_to_thickness: float, span_fraction: float,

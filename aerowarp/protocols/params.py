@@ -61,7 +61,7 @@ class ProtocolParams:
         """The strain targets [1] the platens visit in order."""
         return tuple(self.cyclic_strains) if self.kind == "cyclic" else (self.target_strain,)
 
-    def ramp_steps(self, dt_s: float, strain_per_step_at_speed: float) -> int:
+    def ramp_steps(self, strain_per_step_at_speed: float) -> int:
         """Steps of the linear speed ramp that applies ``ramp_strain`` (at half the final speed on average),
         given the strain [1] one step at full speed adds."""
         import math
