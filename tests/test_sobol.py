@@ -58,6 +58,21 @@ def test_design_and_bounds():
         factors_of([parse_vary("friction=0.5", scene)])
 
 
+def test_whole_number_parameters_are_sampled_as_whole_numbers():
+    scene = parse_scene(BASE, "tiny.toml")
+    seen = []
+
+    def task(payload):
+        seen.append(payload["scene"]["structure"]["particles"])
+        return {"summary": {"modulus_pa": float(seen[-1])}, "curve": {}}
+
+    with Executor("serial", cache=None, progress=False) as executor:
+        outcome = run_sobol(scene, [parse_vary("particles=100,140", scene), parse_vary("friction=0,1", scene)],
+                            executor, samples=8, task=task, bootstrap=9)
+    assert all(isinstance(p, int) and 100 <= p <= 140 for p in seen) and len(seen) == 8 * 4
+    assert any(r["feature"] == "modulus_pa" and r["parameter"] == "particles" for r in outcome.indices)
+
+
 def test_sobol_command_runs_simulations_and_refuses_bad_input(tmp_path, capsys):
     preset = str(Path(__file__).parent.parent / "scenes" / "sensitivity_friction.toml")
     shrink = ["--set", "structure.particles=100", "--set", "structure.box_m=[5e-8,5e-8,5e-8]",

@@ -25,7 +25,7 @@ from scipy.stats import qmc, sobol_indices
 from ..errors import InputError
 from ..scene import Scene
 from .executor import Executor
-from .sweep import FEATURES, Vary, features, write_csv
+from .sweep import FEATURES, Vary, features, parameter_fields, write_csv
 from .tasks import simulate_run, simulation_job
 
 LOG_SPAN = 10.0
@@ -95,6 +95,10 @@ def run_sobol(scene: Scene, varies: Sequence[Vary], executor: Executor, samples:
     a, b, ab = saltelli_design(d, samples, seed)
     unit = np.vstack([a, b, ab.reshape(-1, d)])
     settings = np.column_stack([f.values(unit[:, k]) for k, f in enumerate(factors)])
+    fields = parameter_fields()
+    for k, factor in enumerate(factors):       # whole-number parameters (structure.particles) are rounded
+        if all(fields.get(path, (float, ""))[0] is int for path in factor.vary.paths):
+            settings[:, k] = np.round(settings[:, k])
     jobs = []
     for row in settings:
         overrides: dict[str, Any] = {}
