@@ -96,9 +96,12 @@ def test_dlca_beam_in_three_point_bending_end_to_end():
     assert s["damage_onset_strain"] > 0 and s["loading_strain_rate_per_s"] > 0
 
 
-def test_flexure_needs_free_sides():
+def test_flexure_needs_free_sides_and_a_bending_strain():
     with pytest.raises(InputError, match="lateral"):
         parse_scene({**BEAM_SCENE, "protocol": {**BEAM_SCENE["protocol"], "lateral": "periodic"}}, "beam.toml")
+    with pytest.raises(InputError, match="target_strain.*compression default"):
+        parse_scene({**BEAM_SCENE, "protocol": {k: v for k, v in BEAM_SCENE["protocol"].items() if k != "target_strain"}},
+                    "beam.toml")
 
 
 def test_recording_and_snapshot_show_the_rollers_and_the_run_is_deterministic(tmp_path):

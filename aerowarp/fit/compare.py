@@ -59,7 +59,10 @@ def condition_overrides(scene: Scene, target: Target, margin: float = 0.01) -> d
     out["protocol.kind"] = "compression"
     out["protocol.target_strain"] = float(min(math.ceil(100 * (target.max_strain + margin)) / 100, 0.95))
     if target.kind == "flexure":
+        from ..protocols.params import FLEXURE_MAX_STRAIN
+
         out.update(flexure_overrides(scene, target.span_to_thickness))
+        out["protocol.target_strain"] = min(out["protocol.target_strain"], FLEXURE_MAX_STRAIN)
     return out
 
 

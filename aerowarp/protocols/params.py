@@ -8,6 +8,7 @@ from ..config import param
 from ..errors import InputError
 
 TABLE7_PLATEN_STEP_M = 0.2e-10   # Table 7 "wall disp 0.2e-10 m": read as each platen's displacement per step
+FLEXURE_MAX_STRAIN = 0.3         # a bending strain of 0.3 is a nose deflection of ~1.2 thicknesses at span / thickness 3.6
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,6 +50,11 @@ class ProtocolParams:
         if len(given) > 1:
             raise InputError(source, prefix + given[1], f"is given together with {given[0]}",
                              "give one loading speed: platen_speed_m_s, loading_strain_rate_per_s or platen_step_m")
+        if self.kind == "flexure" and self.target_strain > FLEXURE_MAX_STRAIN:
+            raise InputError(source, prefix + "target_strain",
+                             f"{self.target_strain:g} is no bending strain a beam survives (above {FLEXURE_MAX_STRAIN:g} "
+                             "the nose travels past the beam's thickness; 0.77 is the compression default)",
+                             "give the bottom-fibre bending strain, e.g. target_strain = 0.06 (Table 5 fails at ~0.034)")
         if self.kind == "flexure" and self.lateral != "free":
             raise InputError(source, prefix + "lateral", "must be \"free\" for a flexure run (the beam has free ends)",
                              'write lateral = "free"')
