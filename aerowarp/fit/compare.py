@@ -53,17 +53,14 @@ def condition_overrides(scene: Scene, target: Target, margin: float = 0.01) -> d
         if target.conditions.get(name) is not None:
             out[f"protocol.{name}"] = float(target.conditions[name])
     if target.kind == "cyclic_compression":
-        out["protocol.kind"] = "cyclic"
-        out["protocol.cyclic_strains"] = [round(float(e), 3) for e in target.turning_strains]
-        return out
-    out["protocol.kind"] = "compression"
-    out["protocol.target_strain"] = float(min(math.ceil(100 * (target.max_strain + margin)) / 100, 0.95))
+        return out | {"protocol.kind": "cyclic",
+                      "protocol.cyclic_strains": [round(float(e), 3) for e in target.turning_strains]}
+    strain = float(min(math.ceil(100 * (target.max_strain + margin)) / 100, 0.95))
     if target.kind == "flexure":
         from ..protocols.params import FLEXURE_MAX_STRAIN
 
-        out.update(flexure_overrides(scene, target.span_to_thickness))
-        out["protocol.target_strain"] = min(out["protocol.target_strain"], FLEXURE_MAX_STRAIN)
-    return out
+        return out | flexure_overrides(scene, target.span_to_thickness) | {"protocol.target_strain": min(strain, FLEXURE_MAX_STRAIN)}
+    return out | {"protocol.kind": "compression", "protocol.target_strain": strain}
 
 
 def flexure_overrides(scene: Scene, span_to_thickness: float | None = None) -> dict[str, Any]:

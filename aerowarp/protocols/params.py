@@ -74,7 +74,7 @@ class ProtocolParams:
 
         return int(math.ceil(2.0 * self.ramp_strain / strain_per_step_at_speed))
 
-    def platen_speed(self, dt_s: float, gauge_m: float, closing_per_speed: float = 2.0) -> float:
+    def platen_speed(self, dt_s: float, gauge_m: float, closing_per_speed: float) -> float:
         """Speed of each platen (or of the flexure nose) [m/s] from whichever loading speed is given: dt [s],
         the fixture's closing per unit strain ``gauge_m`` [m] (the platen gap) and how many times the speed
         it closes at (2 for two platens, 1 for the nose)."""
