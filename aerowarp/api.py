@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Sequence
 
@@ -19,7 +20,7 @@ from .protocols.damage_onset import damage_onset
 from .protocols.flexure import ThreePointBending, beam_of, nose_travel_per_strain, roller_positions
 from .protocols.params import ProtocolParams
 from .protocols.quasi_static import QUASI_STATIC_LIMIT, loading_inertial_numbers
-from .protocols.run import RunOutput, run_protocol
+from .protocols.run import RunOutput, SurfaceAreaMeter, run_protocol
 from .record.base import Recorder
 from .result import Result
 from .scene import Scene
@@ -101,6 +102,7 @@ def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, 
                                         density_kg_m3=float(np.sum(model.mass_np) / np.sum(4.0 / 3.0 * np.pi * radii ** 3)),
                                         ramp_strain=protocol.ramp_strain, elastic_strain=ELASTIC_STRAIN)
     modulus = initial_modulus(strain, stress, max_strain=ELASTIC_STRAIN)
+    surface = curve["specific_surface_area_m2_per_kg"][np.isfinite(curve["specific_surface_area_m2_per_kg"])]
     flexure = {}
     if isinstance(path, ThreePointBending):
         flexure = {"flexural_modulus_pa": modulus, "flexural_strength_pa": peak, "span_m": path.beam.span_m,
@@ -118,6 +120,8 @@ def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, 
         "detachments": int(kinds.count("detachment")),
         "detached_particles": int(sum(e.get("size", 0) or 0 for e in run.events if e["kind"] == "detachment")),
         "poisson_ratio": poisson_ratio(strain, curve["lateral_strain"]),
+        "specific_surface_area_initial_m2_per_kg": float(surface[0]) if surface.size else None,
+        "specific_surface_area_final_m2_per_kg": float(surface[-1]) if surface.size else None,
         "particle_steps_per_s": spec.n * run.steps / run.seconds if run.seconds > 0 else float("nan"),
         "steps": run.steps, "dt_s": model.dt, "critical_dt_s": model.critical_dt, "seconds": run.seconds,
         "setup_seconds": setup_s, "neighbour_builds": run.neighbour_builds,
@@ -131,6 +135,15 @@ def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, 
         "strain_rate_per_s": protocol.strain_rate_per_s, "temperature_c": protocol.temperature_c,
         "device": model.device, "scene": dict(scene.raw),
     }
+
+
+def surface_meter(scene: Scene) -> SurfaceAreaMeter | None:
+    """The scene's surface-area measurement (``protocol.surface_area_rows`` of the logged rows), or None when off."""
+    protocol = scene_protocol(scene)
+    if protocol.surface_area_rows == 0:
+        return None
+    every = max(1, math.ceil(protocol.log_rows / protocol.surface_area_rows))
+    return SurfaceAreaMeter(scene_material(scene).skeletal_density_kg_m3, protocol.surface_probe_radius_m, every)
 
 
 def simulate(scene: Scene, structure: Structure | None = None, recorders: Sequence[Recorder] = (), progress: bool = False,
@@ -149,7 +162,7 @@ def simulate(scene: Scene, structure: Structure | None = None, recorders: Sequen
     protocol = make_protocol(protocol_params, model)
     setup = time.perf_counter() - started
     run = run_protocol(solver, protocol, recorders, progress=progress, log_rows=protocol_params.log_rows,
-                       max_steps=protocol_params.max_steps, source=scene.source)
+                       max_steps=protocol_params.max_steps, source=scene.source, surface=surface_meter(scene))
     summary = summarize(scene, model, run, structure, setup, protocol)
     for recorder in recorders:
         recorder.finish(run.final_frame, summary)

@@ -6,7 +6,7 @@ Usage:  python benchmarks/effect_signatures.py [--particles 300] [--seeds 8] [--
 For the hidden-effect benchmark's model and design (aerowarp/fit/selftest.py: CI_SCENE, DESIGN) it runs the
 base model and every effect at its probe strength on the same ``--seeds`` structure seeds (common random
 numbers), and prints, per test and observable (stress in the diagnosis's log units, lateral strain,
-broken bonds), the ratio
+broken bonds, specific surface area), the ratio
 
     detectability = RMS over the curve of the seed-mean change / RMS of the base model's seed-to-seed scatter.
 
@@ -26,14 +26,19 @@ from pathlib import Path
 
 import numpy as np
 
-OBSERVABLES = ("stress_pa", "lateral_strain", "broken_bonds")
+OBSERVABLES = {"stress_pa": "stress", "lateral_strain": "lateral", "broken_bonds": "broken",
+               "specific_surface_area_m2_per_kg": "surface"}
+"""Curve column -> its short label in the printed table."""
 
 
 def on_grid(record: dict, column: str, grid: np.ndarray) -> np.ndarray:
-    """A run's curve column at ``grid`` [1] of the path coordinate (strain travelled, cyclic runs included)."""
+    """A run's curve column at ``grid`` [1] of the path coordinate (strain travelled, cyclic runs included),
+    interpolated between the rows that measured it (the surface area is measured on some rows only)."""
     from aerowarp.fit.residuals import path_coordinate
     x = path_coordinate(np.asarray(record["curve"]["strain"], float))
-    return np.interp(grid, x, np.asarray(record["curve"][column], float))
+    values = np.asarray(record["curve"][column], float)
+    measured = np.isfinite(values)
+    return np.interp(grid, x[measured], values[measured])
 
 
 def detectability(base: np.ndarray, changed: np.ndarray, column: str) -> float:
@@ -110,7 +115,7 @@ def main() -> int:
           f"{', mass scaling' if args.mass_scaling and not args.scene else ''}; "
           f"median inertial number up to 4 %: " + ", ".join(f"{t} {v:.2g}" for t, v in inertial.items()))
     print(f"detectability (signature / seed scatter); chaos floor ~{floor:.2f}")
-    header = f"{'effect':28s}" + "".join(f"{t['id'] + ':' + c.split('_')[0]:>20s}" for t in design for c in OBSERVABLES)
+    header = f"{'effect':28s}" + "".join(f"{t['id'] + ':' + label:>20s}" for t in design for label in OBSERVABLES.values())
     print(header)
     for name, per_test in table.items():
         print(f"{name:28s}" + "".join(f"{per_test[t['id']][c]:20.2f}" for t in design for c in OBSERVABLES))

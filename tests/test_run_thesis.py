@@ -62,10 +62,8 @@ def test_same_seed_gives_the_same_curve(small_scene):
     scene = small_scene.with_overrides({"protocol.target_strain": 0.1})
     first = simulate(scene, generate_dlca(scene.structure, "cpu"))
     second = simulate(scene, generate_dlca(scene.structure, "cpu"))
-    for column in first.curve:
-        if column != "lateral_strain":
-            assert np.array_equal(first.curve[column], second.curve[column]), column
-    np.testing.assert_array_equal(first.curve["lateral_strain"], second.curve["lateral_strain"])
+    for column in first.curve:   # NaN where a column is not measured (surface area between its rows)
+        assert np.array_equal(first.curve[column], second.curve[column], equal_nan=True), column
 
 
 def test_cyclic_protocol_follows_the_strain_targets(small_scene, structure):

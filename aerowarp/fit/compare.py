@@ -172,8 +172,12 @@ def predict_block(block: Block, target: Target, record: Mapping[str, Any]) -> np
         return np.array([compression.failure_strain(e_load, s_load)])
     from .targets import OBSERVABLE_FEATURES
     column = OBSERVABLE_FEATURES.get(name)
-    if column in curve:
-        return np.array([np.interp(block.strain[0], e_load, curve[column][loading])])
+    if column in curve:   # a column measured on some rows only (the surface area) is read between those rows
+        values = np.asarray(curve[column], float)[loading]
+        measured = np.isfinite(values)
+        if not measured.any():
+            return np.full(block.n, np.nan)
+        return np.array([np.interp(block.strain[0], e_load[measured], values[measured])])
     if column in record.get("summary", {}):
         return np.array([float(record["summary"][column])])
     return np.full(block.n, np.nan)

@@ -6,6 +6,7 @@ import dataclasses
 
 from ..config import param
 from ..errors import InputError
+from ..structure.surface import NITROGEN_PROBE_RADIUS_M
 
 TABLE7_PLATEN_STEP_M = 0.2e-10   # Table 7 "wall disp 0.2e-10 m": read as each platen's displacement per step
 FLEXURE_MAX_STRAIN = 0.3         # a bending strain of 0.3 is a nose deflection of ~1.2 thicknesses at span / thickness 3.6
@@ -43,6 +44,10 @@ class ProtocolParams:
     strain_rate_per_s: float = param(0.0035, unit="1/s", doc="laboratory strain rate this run represents (thesis §6.1)", gt=0.0)
     temperature_c: float = param(21.0, unit="degC", doc="test temperature this run represents", gt=-273.15)
     log_rows: int = param(1000, unit="1", doc="about this many rows in curve.csv", gt=1)
+    surface_area_rows: int = param(20, unit="1", doc="about this many rows of curve.csv also measure the specific surface "
+                                   "area (a BET counterpart, Table 4; ~50 ms per row at 2400 balls); 0: not measured", ge=0)
+    surface_probe_radius_m: float = param(NITROGEN_PROBE_RADIUS_M, unit="m", doc="radius of the gas molecule that measures "
+                                          "the surface area (N2: half of its 0.364 nm kinetic diameter)", ge=0.0)
     max_steps: int = param(50_000_000, unit="1", doc="safety cap on the number of time steps", gt=0)
 
     def validate(self, source: str, prefix: str) -> None:

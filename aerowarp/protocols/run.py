@@ -17,10 +17,12 @@ from ..dem.solver import Solver
 from ..dem.specimen import bond_components
 from ..errors import InputError
 from ..record.base import DETACHED, BondBreak, Detachment, Frame, Recorder
+from ..structure.surface import specific_surface_area
 from .compression import StrainPath
 
 CURVE_COLUMNS = ("step", "time_s", "strain", "stress_pa", "stress_bottom_pa", "stress_top_pa", "intact_bonds",
-                 "broken_bonds", "broken_bond_fraction", "contacts", "kinetic_energy_j", "lateral_strain", "platen_gap_m")
+                 "broken_bonds", "broken_bond_fraction", "contacts", "kinetic_energy_j", "lateral_strain", "platen_gap_m",
+                 "specific_surface_area_m2_per_kg")
 BLOW_UP_MOVE = 0.5     # a ball moving more than this fraction of its radius in one step means the run is unstable
 
 
@@ -101,12 +103,30 @@ def _event_rows(breaks, detachments) -> list[dict]:
     return rows
 
 
+@dataclasses.dataclass(frozen=True)
+class SurfaceAreaMeter:
+    """Measures the specimen's specific surface area [m^2/kg] (:func:`aerowarp.structure.surface.specific_surface_area`:
+    every particle at the skeletal density [kg/m^3], probed by a gas molecule of ``probe_radius_m`` [m]) on every
+    ``every``-th logged row and at the turning points and the end; the other rows hold NaN."""
+
+    skeletal_density_kg_m3: float
+    probe_radius_m: float
+    every: int
+
+    def measure(self, solver: Solver) -> float:
+        spec = solver.model.specimen
+        periodic = (spec.periodic_xy, spec.periodic_xy, False)
+        return specific_surface_area(solver.state.x.numpy(), spec.radii, self.skeletal_density_kg_m3, self.probe_radius_m,
+                                     box=spec.box, periodic=periodic)
+
+
 class CurveLogger:
     """Computes one row of the logged table (the same row goes to curve.csv and to frames)."""
 
-    def __init__(self, solver: Solver, protocol: StrainPath):
+    def __init__(self, solver: Solver, protocol: StrainPath, surface: SurfaceAreaMeter | None = None):
         self.solver = solver
         self.protocol = protocol
+        self.surface = surface
         model = solver.model
         spec = model.specimen
         self.bonds0 = len(spec.bonds)
@@ -132,9 +152,12 @@ class CurveLogger:
                 "lateral_strain": rg / self.rg0 - 1.0 if self.protocol.lateral_strain and not self.periodic else np.nan,
                 "_max_move": obs[6], "_non_finite": obs[7]}
 
-    def log(self, row: dict) -> None:
+    def log(self, row: dict, milestone: bool = False) -> None:
+        """Append ``row``; the surface area is measured on schedule, and always at a ``milestone`` (a turn, the end)."""
         if self.rows["step"] and self.rows["step"][-1] == row["step"]:
             return
+        measured = self.surface is not None and (milestone or len(self.rows["step"]) % self.surface.every == 0)
+        row["specific_surface_area_m2_per_kg"] = self.surface.measure(self.solver) if measured else np.nan
         for c in CURVE_COLUMNS:
             self.rows[c].append(row[c])
 
@@ -168,16 +191,18 @@ def make_frame(solver: Solver, tracker: EventTracker, row: dict) -> Frame:
 
 
 def run_protocol(solver: Solver, protocol: StrainPath, recorders: Sequence[Recorder] = (), progress: bool = False,
-                 log_rows: int = 1000, max_steps: int = 50_000_000, source: str = "scene") -> RunOutput:
+                 log_rows: int = 1000, max_steps: int = 50_000_000, source: str = "scene",
+                 surface: SurfaceAreaMeter | None = None) -> RunOutput:
     """Run ``protocol`` to its end. Returns the curve, the events and the loop's timing.
 
     The curve is logged about ``log_rows`` times, plus at every protocol turning point; frames go to
-    each recorder when its trigger asks; events go to every recorder on the step they are found."""
+    each recorder when its trigger asks; events go to every recorder on the step they are found;
+    ``surface`` (optional) measures the specific surface area on some of the logged rows."""
     from tqdm import tqdm
 
     model = solver.model
     spec = model.specimen
-    logger = CurveLogger(solver, protocol)
+    logger = CurveLogger(solver, protocol, surface)
     tracker = EventTracker(solver)
     strain = 0.0
     protocol.start(solver, strain)
@@ -217,7 +242,7 @@ def run_protocol(solver: Solver, protocol: StrainPath, recorders: Sequence[Recor
             row = logger.row(step)
             _check_stable(row, source, model)
             if log_now:
-                logger.log(row)
+                logger.log(row, milestone=protocol.turned or done)
             if wanted:
                 frame = make_frame(solver, tracker, row)
                 for recorder in wanted:
@@ -232,6 +257,6 @@ def run_protocol(solver: Solver, protocol: StrainPath, recorders: Sequence[Recor
     bar.update(step - last_bar)
     bar.close()
     final = logger.row(step)
-    logger.log(final)
+    logger.log(final, milestone=True)
     return RunOutput(curve=logger.curve(), events=events, steps=step, seconds=seconds,
                      neighbour_builds=solver.verlet.builds, final_frame=make_frame(solver, tracker, final))

@@ -1,0 +1,71 @@
+"""Specific surface area of a sphere packing, the simulated counterpart of a BET measurement (thesis Table 4).
+
+A gas molecule of radius ``probe_radius_m`` (nitrogen in BET: kinetic diameter 0.364 nm) reaches a
+point of a particle's surface when its centre, at distance R + r_p from the particle's centre, lies
+outside every other particle inflated by r_p (the Lee-Richards accessible surface; computed by
+Shrake-Rupley point sampling). Per particle, the accessible fraction of the sampled points times
+4 pi R^2 is its accessible area; divided by the particles' mass (at the skeletal density) this is the
+specific surface area [m^2/kg]. Necks between touching particles and the crevices of a compacted
+packing are where the area is lost; rigid spheres lose it only by coming closer, not by fusing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import InputError
+from .graph import periodic_tree
+
+NITROGEN_PROBE_RADIUS_M = 0.182e-9
+"""Half the kinetic diameter of N2 (0.364 nm), the adsorbate of a BET measurement [m]."""
+
+
+def sphere_points(count: int) -> np.ndarray:
+    """``count`` nearly uniform unit vectors (count, 3) on the Fibonacci (golden-angle) spiral."""
+    k = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * k / count
+    ring = np.sqrt(1.0 - z * z)
+    azimuth = math.pi * (1.0 + math.sqrt(5.0)) * k
+    return np.stack([ring * np.cos(azimuth), ring * np.sin(azimuth), z], axis=1)
+
+
+def accessible_fractions(positions, radii, probe_radius_m: float, box=None, periodic=(False, False, False),
+                         points_per_sphere: int = 48) -> np.ndarray:
+    """Per particle, the fraction [1] of its surface a probe of radius ``probe_radius_m`` [m] can touch.
+
+    ``positions`` (N, 3) [m], ``radii`` (N,) [m]; along the ``periodic`` axes of ``box`` [m] the minimum
+    image is used. Each particle's surface is sampled at ``points_per_sphere`` points (the error of a
+    fraction is about 1/points_per_sphere per buried cap edge).
+    """
+    positions = np.asarray(positions, np.float64).reshape(-1, 3)
+    radii = np.asarray(radii, np.float64)
+    if probe_radius_m < 0 or points_per_sphere < 1:
+        raise InputError("accessible_fractions", "probe_radius_m" if probe_radius_m < 0 else "points_per_sphere",
+                         "must be >= 0 (probe) and >= 1 (points)", "give a probe radius >= 0 m and at least one point")
+    n = radii.size
+    if n == 0:
+        return np.zeros(0)
+    reach = radii + probe_radius_m
+    box = np.ptp(positions, axis=0) + 2.0 * reach.max() if box is None else np.asarray(box, np.float64)
+    points = (positions[:, None, :] + reach[:, None, None] * sphere_points(points_per_sphere)[None]).reshape(-1, 3)
+    owner = np.repeat(np.arange(n), points_per_sphere)
+    near = periodic_tree(points, box, periodic).sparse_distance_matrix(
+        periodic_tree(positions, box, periodic), float(reach.max()), output_type="coo_matrix")
+    buried_by = (near.data < reach[near.col]) & (near.col != owner[near.row])
+    buried = np.zeros(points.shape[0], bool)
+    buried[near.row[buried_by]] = True
+    return 1.0 - buried.reshape(n, points_per_sphere).mean(axis=1)
+
+
+def specific_surface_area(positions, radii, skeletal_density_kg_m3: float, probe_radius_m: float = NITROGEN_PROBE_RADIUS_M,
+                          box=None, periodic=(False, False, False), points_per_sphere: int = 48) -> float:
+    """Specific surface area [m^2/kg]: sum_i f_i 4 pi R_i^2 / sum_i rho_s 4/3 pi R_i^3, f_i from
+    :func:`accessible_fractions`; ``skeletal_density_kg_m3`` [kg/m^3] is the particles' own density."""
+    radii = np.asarray(radii, np.float64)
+    if radii.size == 0:
+        return math.nan
+    fractions = accessible_fractions(positions, radii, probe_radius_m, box, periodic, points_per_sphere)
+    area = float(np.sum(fractions * 4.0 * math.pi * radii ** 2))
+    return area / (skeletal_density_kg_m3 * 4.0 / 3.0 * math.pi * float(np.sum(radii ** 3)))
