@@ -96,3 +96,24 @@ def test_a_flexure_test_is_simulated_on_a_beam_and_its_own_features_give_zero_er
     comparison = compare(scene, load_targets(tmp_path / "dataset.toml"))
     assert [b.quantity for b in comparison.blocks] == ["flexural_modulus_pa", "flexural_strength_pa"]
     assert np.allclose(comparison.residuals, 0.0, atol=1e-6 * summary["flexural_strength_pa"])
+
+
+def test_table4_surface_areas_and_the_poisson_ratio_are_compared_with_the_simulation():
+    """The thesis's BET surface areas (Table 4, features at an applied strain, measured after unloading) and
+    its Poisson ratio (§6.1) are read from the simulation's surface-area column and summary, not dropped."""
+    from pathlib import Path
+    dataset = Path(__file__).parent.parent / "scenes/data/thesis/dataset.toml"
+    targets = load_targets(dataset, tests=["bet_0", "bet_30", "poisson_fig16"])
+    assert {t.test_id: t.max_strain for t in targets} == pytest.approx({"bet_0": 0.0, "bet_30": 0.30, "poisson_fig16": 0.08})
+    scene = parse_scene(SCENE | {"protocol": SCENE["protocol"] | {"surface_area_rows": 10}}, "thesis-like.toml")
+    by_id = {t.test_id: t for t in targets}
+    # Table 4's specimens were loaded to the strain and unloaded before the BET measurement; so is the model
+    assert condition_overrides(scene, by_id["bet_30"])["protocol.cyclic_strains"] == [0.31, 0.0]
+    assert condition_overrides(scene, by_id["poisson_fig16"])["protocol.kind"] == "compression"
+    comparison = compare(scene, targets)
+    assert not comparison.missing
+    simulated = {b.test_id: float(p[0]) for b, p in zip(comparison.blocks, comparison.predicted)}
+    radius = 3.75e-9   # the default mean radius: free spheres of silica would have 3 / (2200 kg/m^3 R) = 364 m^2/g
+    assert 0.6 * 3.0 / (2200.0 * radius) < simulated["bet_0"] < 3.0 / (2200.0 * 1e-9)
+    assert simulated["bet_30"] < simulated["bet_0"]              # compaction buries surface
+    assert -0.5 < simulated["poisson_fig16"] < 0.5

@@ -122,6 +122,7 @@ TOML_CASES = st.sampled_from([
     ("height_m = 0.03", "height_m = -0.03", "height_m", 7),
     ("height_m = 0.03", "height_mm = 30", "height_mm", 7),
     ("temperature_c = 21", "temperature_k = 294", "temperature_k", 6),
+    ("temperature_c = 21", "temperature_c = 21\nmeasured_after_unloading = 1", "measured_after_unloading", 7),
     ('id = "c1"', "id = 1", "id", 3),
     ('kind = "compression"', 'kind = "tension"', "kind", 4),
     ('kind = "compression"', "kind = 2", "kind", 4),

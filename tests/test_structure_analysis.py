@@ -145,6 +145,11 @@ def test_analyze_a_periodic_cubic_lattice():
     correlation = report["fractal_dimension"]["correlation"]
     assert correlation["estimator"] and correlation["clipped_to_half_box"]
     assert correlation["fit_range_m"] == pytest.approx([4 * radius, 6 * radius])
+    # six touching neighbours each hide a cap of height r_p of the N2-inflated sphere (tests/test_surface_area.py)
+    probe = 0.182e-9
+    hidden = 6 * probe / (2 * (radius + probe))
+    assert report["n2_accessible_surface_fraction"] == pytest.approx(1 - hidden, abs=0.03)
+    assert report["specific_surface_area_silica_m2_per_kg"] == pytest.approx((1 - hidden) * 3 / (2200 * radius), rel=0.05)
 
 
 def test_analyze_uses_the_file_contacts_and_counts_dead_ends():

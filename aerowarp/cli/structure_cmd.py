@@ -125,6 +125,10 @@ def _number(value, unit: str = "", digits: int = 4) -> str:
     return f"{value:.{digits}g} {unit}".rstrip()
 
 
+def _per_gram(per_kg: float | None) -> float | None:
+    return None if per_kg is None else per_kg / 1e3
+
+
 def _fractal_text(fit: dict) -> str:
     if fit.get("dimension") is None:
         return f"- ({fit.get('reason', 'not computed')})"
@@ -160,6 +164,9 @@ def format_report(report: dict) -> str:
         ("  isolated", str(dead["isolated"])),
         ("bridges / independent loops", f"{dead['bridges']} / {dead['independent_loops']}"),
         ("g(r) first peak", _number(report["g_r_first_peak_m"], "m")),
+        ("N2-accessible surface", f"{_number(report['n2_accessible_surface_fraction'])} of the particles' area, "
+                                  f"{_number(_per_gram(report['specific_surface_area_silica_m2_per_kg']), 'm^2/g')} "
+                                  "at silica's 2200 kg/m^3"),
         ("seconds", _number(report["seconds"], "s", 3)),
     ]
     width = max(len(label) for label, _ in rows)

@@ -44,7 +44,8 @@ def condition_overrides(scene: Scene, target: Target, margin: float = 0.01) -> d
     ``protocol.strain_rate_per_s`` [1/s] and ``protocol.temperature_c`` [°C] from the test; a monotonic
     test runs to its largest strain plus ``margin`` [1], rounded up to 0.01 (``target_strain``), a cyclic
     one through the measured strain reversals rounded to 0.001 (``kind = "cyclic"``, ``cyclic_strains``):
-    datasets of the same design then share cached model runs. A flexure test bends a beam cut from the
+    datasets of the same design then share cached model runs. A test ``measured_after_unloading`` is
+    loaded to its strain and unloaded to zero (``cyclic_strains = [strain, 0]``). A flexure test bends a beam cut from the
     scene's cell at the same density, with the test's span over thickness and a section of at least
     ``MIN_BEAM_DIAMETERS`` particle diameters (``protocols.flexure.beam_cell``).
     """
@@ -60,6 +61,8 @@ def condition_overrides(scene: Scene, target: Target, margin: float = 0.01) -> d
         from ..protocols.params import FLEXURE_MAX_STRAIN
 
         return out | flexure_overrides(scene, target.span_to_thickness) | {"protocol.target_strain": min(strain, FLEXURE_MAX_STRAIN)}
+    if target.conditions.get("measured_after_unloading"):
+        return out | {"protocol.kind": "cyclic", "protocol.cyclic_strains": [strain, 0.0]}
     return out | {"protocol.kind": "compression", "protocol.target_strain": strain}
 
 
@@ -173,7 +176,11 @@ def predict_block(block: Block, target: Target, record: Mapping[str, Any]) -> np
     from .targets import OBSERVABLE_FEATURES
     column = OBSERVABLE_FEATURES.get(name)
     if column in curve:   # a column measured on some rows only (the surface area) is read between those rows
-        values = np.asarray(curve[column], float)[loading]
+        values = np.asarray(curve[column], float)
+        if target.conditions.get("measured_after_unloading"):   # the run ends unloaded: its last measurement
+            measured = values[np.isfinite(values)]
+            return np.array([measured[-1] if measured.size else np.nan])
+        values = values[loading]
         measured = np.isfinite(values)
         if not measured.any():
             return np.full(block.n, np.nan)

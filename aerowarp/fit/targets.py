@@ -36,6 +36,8 @@ OBSERVABLE_FEATURES = {
     "poisson_ratio": "poisson_ratio",
 }
 """Measured feature -> the simulated curve column (at ``applied_strain``) or summary key it is compared with."""
+ELASTIC_FEATURES = ("poisson_ratio",)
+"""Features the simulation reads from the initial linear part (like the modulus): the run goes past it."""
 RESOLUTION = {"lateral_strain": 1e-4, "broken_bond_fraction": 1e-3}
 """Smallest meaningful value [1] of an observable curve: the floor of its scale and of its replicate spread,
 so that a curve that stays at zero (no acoustic events in any replicate) still has a finite noise."""
@@ -200,7 +202,8 @@ def build_targets(dataset, noise: NoiseModel = NoiseModel(), tests: list[str] | 
                 max_strain = max(max_strain, needed)
             elif name in OBSERVABLE_FEATURES:
                 blocks.append(_feature_block(lead.id, name, feature, noise, f"feature:{name}", applied or 0.0))
-                max_strain = max(max_strain, applied or 0.0)
+                elastic = 2.0 * (modulus_bound or THESIS_LINEAR_BOUND) if name in ELASTIC_FEATURES else 0.0
+                max_strain = max(max_strain, applied or 0.0, elastic)
             elif name not in ("applied_strain", "density_kg_m3"):
                 skipped[f"{lead.id}.{name}"] = "no simulated counterpart"
         if not blocks:

@@ -42,6 +42,8 @@ CONDITION_KEYS = {
     "density_kg_m3": (float, 0.0, "bulk density [kg/m³]"),
     "age_s": (float, None, "time since manufacture [s]"),
     "storage": (str, None, "storage history, free text"),
+    "measured_after_unloading": (bool, None, "true: the features were measured after the specimen was loaded to "
+                                 "applied_strain and unloaded (BET surface area, thesis Table 4)"),
 }
 """Test conditions: name -> (type, exclusive lower bound or None, meaning)."""
 
@@ -257,6 +259,12 @@ def _number(value: Any, where: _Where, key: str, lower: float | None = None, sea
     return value
 
 
+def _flag(value: Any, where: _Where, key: str) -> bool:
+    if not isinstance(value, bool):
+        raise where.error(key, f"expected true or false, got {value!r}", f"write {key} = true (or false)")
+    return value
+
+
 def _text(value: Any, where: _Where, key: str) -> str:
     if not isinstance(value, str):
         raise where.error(key, f"expected a string, got {value!r}", f'write {key} = "..."')
@@ -459,8 +467,8 @@ def _test(table: Any, index: int, folder: Path, where: _Where, default_source: s
     conditions: dict[str, Any] = {}
     for key, (kind_of, lower, _) in CONDITION_KEYS.items():
         if key in table:
-            conditions[key] = (_text(table[key], where, key) if kind_of is str
-                               else _number(table[key], where, key, lower))
+            conditions[key] = (_text(table[key], where, key) if kind_of is str else
+                               _flag(table[key], where, key) if kind_of is bool else _number(table[key], where, key, lower))
     specimen: dict[str, float] = {}
     for key in SPECIMEN_KEYS:
         if key in table:

@@ -42,6 +42,8 @@ def _conditions(conditions: dict) -> str:
         parts.append(f"{conditions['temperature_c']:g} °C")
     if "density_kg_m3" in conditions:
         parts.append(f"{conditions['density_kg_m3']:.4g} kg/m³")
+    if conditions.get("measured_after_unloading"):
+        parts.append("after unloading")
     return ", ".join(parts)
 
 

@@ -159,8 +159,8 @@ class RerunRecorder(Recorder):
             log("specimen/broken_bonds", rr.Points3D(midpoints,
                                                      radii=0.35 * float(np.median(frame.radii_m)) * NM_PER_M,
                                                      class_ids=np.array(self._broken_modes, dtype=np.uint16)))
-        for name, value in frame.scalars.items():
-            if name not in TIMELINE_COLUMNS:
+        for name, value in frame.scalars.items():   # a column not measured on this row (NaN) is left out of its plot
+            if name not in TIMELINE_COLUMNS and np.isfinite(value):
                 log(f"curve/{name}", rr.Scalars(float(value)))
         if "strain" not in frame.scalars:
             log("curve/strain", rr.Scalars(float(frame.strain)))

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from .graph import periodic_tree
+from .graph import periodic_axes, periodic_tree
 
 NITROGEN_PROBE_RADIUS_M = 0.182e-9
 """Half the kinetic diameter of N2 (0.364 nm), the adsorbate of a BET measurement [m]."""
@@ -48,15 +48,23 @@ def accessible_fractions(positions, radii, probe_radius_m: float, box=None, peri
     if n == 0:
         return np.zeros(0)
     reach = radii + probe_radius_m
-    box = np.ptp(positions, axis=0) + 2.0 * reach.max() if box is None else np.asarray(box, np.float64)
-    points = (positions[:, None, :] + reach[:, None, None] * sphere_points(points_per_sphere)[None]).reshape(-1, 3)
-    owner = np.repeat(np.arange(n), points_per_sphere)
-    near = periodic_tree(points, box, periodic).sparse_distance_matrix(
-        periodic_tree(positions, box, periodic), float(reach.max()), output_type="coo_matrix")
-    buried_by = (near.data < reach[near.col]) & (near.col != owner[near.row])
-    buried = np.zeros(points.shape[0], bool)
-    buried[near.row[buried_by]] = True
-    return 1.0 - buried.reshape(n, points_per_sphere).mean(axis=1)
+    axes = np.array(periodic_axes(periodic))
+    if axes.any() and box is None:
+        raise InputError("accessible_fractions", "box", "is needed along a periodic axis", "give the box [m]")
+    box = np.ones(3) if box is None else np.asarray(box, np.float64)
+    tree = periodic_tree(positions, box, axes)
+    near = tree.sparse_distance_matrix(tree, 2.0 * float(reach.max()), output_type="ndarray")
+    overlapping = (near["i"] != near["j"]) & (near["v"] < reach[near["i"]] + reach[near["j"]])
+    owner, other = near["i"][overlapping], near["j"][overlapping]
+    offset = positions[other] - positions[owner]
+    offset[:, axes] -= box[axes] * np.round(offset[:, axes] / box[axes])    # minimum image
+    points = sphere_points(points_per_sphere)
+    # a point r_i u of the owner's inflated sphere is buried when it lies inside the other's: |r_i u - d| < r_j
+    gap = reach[owner, None, None] * points[None] - offset[:, None, :]
+    inside = np.einsum("pkx,pkx->pk", gap, gap) < reach[other, None] ** 2
+    buried = np.zeros((n, points_per_sphere), bool)
+    np.logical_or.at(buried, owner, inside)
+    return 1.0 - buried.mean(axis=1)
 
 
 def specific_surface_area(positions, radii, skeletal_density_kg_m3: float, probe_radius_m: float = NITROGEN_PROBE_RADIUS_M,
