@@ -14,11 +14,12 @@ import csv
 import dataclasses
 import json
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from .errors import InputError
+from .jsonable import dumps
 
 EVENT_COLUMNS = ("kind", "step", "strain", "i", "j", "mode", "x_m", "y_m", "z_m", "size")
 
@@ -47,22 +48,8 @@ class Result:
             for event in self.events:
                 writer.writerow({k: event.get(k, "") for k in EVENT_COLUMNS})
         with open(folder / "summary.json", "w") as handle:
-            json.dump(_jsonable(self.summary), handle, indent=2, sort_keys=True)
+            handle.write(dumps(self.summary, indent=2, sort_keys=True))
             handle.write("\n")
-
-
-def _jsonable(value):
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
 
 
 def read_result(folder: Path) -> Result:

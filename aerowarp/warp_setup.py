@@ -2,6 +2,9 @@
 
 warp 1.19 prints its start-up banner and module-load lines on stdout at log level INFO, which
 would corrupt the JSON that commands print; the level is set to WARNING before warp initialises.
+On a machine without an NVIDIA driver its native library also writes "Could not find or load the
+NVIDIA CUDA driver" to stderr at start-up (once per process, every Dask worker included); warp is
+initialised here with that one line filtered out, everything else it writes passes through.
 ``device=None`` everywhere means warp's default device: CUDA where present, else the CPU.
 """
 
@@ -12,6 +15,30 @@ import warp as wp
 from .errors import InputError
 
 wp.config.log_level = wp.LOG_WARNING
+NO_DRIVER_NOTICE = "Could not find or load the NVIDIA CUDA driver"
+
+
+def _init_without_driver_notice() -> None:
+    """``wp.init()`` with the native library's stderr captured, and re-emitted without the no-driver line."""
+    import os
+    import sys
+    import tempfile
+
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as captured:
+        os.dup2(captured.fileno(), 2)
+        try:
+            wp.init()
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        captured.seek(0)
+        text = captured.read().decode(errors="replace")
+    sys.stderr.write("".join(line for line in text.splitlines(keepends=True) if NO_DRIVER_NOTICE not in line))
+
+
+_init_without_driver_notice()
 
 
 def check_device(name: str | None) -> str | None:

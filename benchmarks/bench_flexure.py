@@ -43,7 +43,7 @@ def main() -> None:
     platens = scene.with_overrides({"protocol.kind": "compression"})
     rollers = [step_rate(scene, structure, args.steps) for _ in range(args.repeats)]
     plates = [step_rate(platens, structure, args.steps) for _ in range(args.repeats)]
-    print(f"| what | median | repeats |\n|---|---|---|")
+    print("| what | median | repeats |\n|---|---|---|")
     print(f"| {args.scene}: {s['n']} balls, {s['steps']} steps to {100 * scene.get('protocol').target_strain:g} % "
           f"bending strain [s] | {statistics.median(seconds):.1f} | {', '.join(f'{t:.1f}' for t in seconds)} |")
     print(f"| particle-steps/s, rollers | {statistics.median(rollers):.3g} | {', '.join(f'{r:.3g}' for r in rollers)} |")

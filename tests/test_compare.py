@@ -117,3 +117,28 @@ def test_table4_surface_areas_and_the_poisson_ratio_are_compared_with_the_simula
     assert 0.6 * 3.0 / (2200.0 * radius) < simulated["bet_0"] < 3.0 / (2200.0 * 1e-9)
     assert simulated["bet_30"] < simulated["bet_0"]              # compaction buries surface
     assert -0.5 < simulated["poisson_fig16"] < 0.5
+
+
+def test_add_effect_cli_writes_scene_and_fit_and_never_overwrites(tmp_path):
+    """add-effect writes NEW.toml and NEW.json (strict JSON), and refuses, before simulating anything, when
+    either exists already."""
+    import tomllib
+    from pathlib import Path
+
+    import tomli_w
+    scene_file = tmp_path / "scene.toml"
+    scene_file.write_text(tomli_w.dumps(SCENE | {"protocol": SCENE["protocol"] | {"target_strain": 0.1}}))
+    dataset = Path(__file__).parent.parent / "scenes/data/thesis/dataset.toml"
+    out = tmp_path / "with_rate.toml"
+    command = ["add-effect", str(scene_file), "rate_dependent_bonds", "--data", str(dataset), "--tests", "rate_0p35",
+               "--out", str(out), "--executor", "serial", "--no-cache", "--quiet"]
+    out.with_suffix(".json").write_text("my own notes\n")
+    assert main(command) == 2 and not out.exists()
+    assert out.with_suffix(".json").read_text() == "my own notes\n"
+    out.with_suffix(".json").unlink()
+    assert main(command) == 0
+    fit = json.loads(out.with_suffix(".json").read_text())
+    assert fit["effect"] == "rate_dependent_bonds" and fit["strength"] >= 0.0 and fit["error_after"] <= fit["error_before"]
+    assert out.read_text().startswith("# Written by 'aerowarp add-effect rate_dependent_bonds'")
+    parse_scene(tomllib.loads(out.read_text()), str(out))     # a valid scene
+    assert main(command) == 2     # both exist now: refused again

@@ -1,7 +1,5 @@
 """Specific surface area (the BET counterpart of thesis Table 4) against analytic sphere geometry."""
 
-import math
-
 import numpy as np
 import pytest
 

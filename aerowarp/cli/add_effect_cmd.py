@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 
 from ..errors import InputError
 from .fit_common import add_common_arguments, executor_from_args, load_inputs
@@ -24,23 +23,26 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..fit.add_effect import add_effect, write_scene
-    from ..fit.compare import _json_default
-    from ..outputs import refuse_overwrite
+    from ..jsonable import dumps
+    from ..outputs import atomic_file, refuse_overwrite
     if args.out.suffix != ".toml":
         raise InputError(str(args.out), None, "the new scene must be a .toml file", "give --out NEW_SCENE.toml")
     if args.model_seeds < 1:
         raise InputError("--model-seeds", None, f"must be at least 1, got {args.model_seeds}", "give a positive number")
     refuse_overwrite(args.out, args.overwrite, "new scene")
+    refuse_overwrite(args.out.with_suffix(".json"), args.overwrite, "fit report")
     scene, targets = load_inputs(args)
     retune = [p.strip() for p in args.retune.split(",") if p.strip()]
     with executor_from_args(args) as executor:
         outcome = add_effect(scene, args.effect, targets, executor, retune=retune, start=args.start,
                              model_seeds=args.model_seeds)
+    before, after = outcome.before.error(), outcome.after.error()
     header = (f"# Written by 'aerowarp add-effect {args.effect}' against {args.data}\n"
-              f"# {outcome.strength_parameter} = {outcome.strength:.6g}; error fell from {outcome.before.error():.4f} "
-              f"to {outcome.after.error():.4f}\n")
+              f"# {outcome.strength_parameter} = {outcome.strength:.6g}; error {'fell' if after <= before else 'rose'} "
+              f"from {before:.4f} to {after:.4f}\n")
     write_scene(args.out, outcome.scene, header, overwrite=args.overwrite)
-    args.out.with_suffix(".json").write_text(json.dumps(outcome.summary(), indent=2, default=_json_default) + "\n")
+    with atomic_file(args.out.with_suffix(".json"), overwrite=args.overwrite) as tmp:
+        tmp.write_text(dumps(outcome.summary(), indent=2) + "\n")
     print(outcome.text())
     print(f"wrote {args.out}")
     return 0

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 
 from ..outputs import atomic_dir
 from .fit_common import add_common_arguments, executor_from_args, load_inputs
@@ -27,7 +26,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..fit.compare import _json_default
+    from ..jsonable import dumps
     from ..fit.diagnose import DEFAULT_BASE_PARAMETERS, diagnose, format_report
     from ..errors import InputError
     if args.model_seeds < 1:
@@ -38,7 +37,7 @@ def run(args) -> int:
     with atomic_dir(args.out, args.overwrite) as tmp, executor_from_args(args) as executor:
         report = diagnose(scene, targets, candidates, base, executor, alpha=args.alpha, model_seeds=args.model_seeds)
         text = format_report(report)
-        (tmp / "diagnosis.json").write_text(json.dumps(report, indent=2, default=_json_default) + "\n")
+        (tmp / "diagnosis.json").write_text(dumps(report, indent=2) + "\n")
         (tmp / "diagnosis.txt").write_text(text + "\n")
     print(text)
     return 0

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
+from ..jsonable import dumps
 from ..outputs import atomic_dir, refuse_overwrite
 from ..record.options import add_recording_arguments, build_recorders
 from ..scene import Scene, load_scene, parse_scene, parse_set
@@ -125,7 +126,7 @@ def run_run(args: argparse.Namespace) -> int:
         s = result.summary
         keys = ("n", "steps", "dt_s", "modulus_pa", "stress_at_40_pa", "stress_at_77_pa", "strength_pa", "bonds_initial",
                 "bonds_broken", "detachments", "poisson_ratio", "particle_steps_per_s", "seconds")
-        print(json.dumps({k: s.get(k) for k in keys}), file=sys.stdout)
+        print(dumps({k: s.get(k) for k in keys}), file=sys.stdout)
         print(f"wrote {args.out}", file=sys.stderr)
     warning = quasi_static_warning(result.summary)
     if warning:

@@ -17,7 +17,6 @@ in-process or Dask, with the content-hash run cache).
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -25,6 +24,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..jsonable import dumps, jsonable
 from ..lab import compression
 from ..scene import Scene, parse_scene, section_types
 from .cache import run_key
@@ -85,14 +85,13 @@ def simulate_record(payload: Mapping[str, Any]) -> dict[str, Any]:
     Top-level and picklable: it runs in this process or on a Dask worker.
     """
     from ..api import simulate
-    from .tasks import _jsonable
     scene = parse_scene(payload["scene"], payload["source"])
     result = simulate(scene, progress=False)
     curve = {name: np.asarray(values, dtype=float).tolist() for name, values in result.curve.items()}
     counts: dict[str, int] = {}
     for event in result.events:
         counts[str(event.get("kind"))] = counts.get(str(event.get("kind")), 0) + 1
-    return {"curve": curve, "summary": _jsonable(result.summary), "event_counts": counts}
+    return {"curve": curve, "summary": jsonable(result.summary, keep_nan=True), "event_counts": counts}
 
 
 def scene_job(scene: Scene, label: str = "") -> Job:
@@ -356,7 +355,7 @@ def write_comparison(comparison: Comparison, folder: Path) -> list[Path]:
     folder = Path(folder)
     written = []
     report = comparison.report()
-    (folder / "compare.json").write_text(json.dumps(report, indent=2, default=_json_default) + "\n")
+    (folder / "compare.json").write_text(dumps(report, indent=2) + "\n")
     written.append(folder / "compare.json")
     sims = simulated_targets(comparison.targets)
     for target, record in zip(sims, comparison.records):
@@ -369,16 +368,6 @@ def write_comparison(comparison: Comparison, folder: Path) -> list[Path]:
 
 def _safe(text: str) -> str:
     return "".join(c if c.isalnum() or c in "-_." else "_" for c in text)
-
-
-def _json_default(value):
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, set):
-        return sorted(value)
-    return str(value)
 
 
 def error_table(errors: Mapping[str, Any]) -> str:

@@ -12,6 +12,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from ..config import to_table
+from ..jsonable import jsonable
 from ..scene import Scene, parse_scene
 from .cache import run_key
 from .executor import Job
@@ -41,18 +42,6 @@ def simulation_job(scene: Scene, label: str = "", task: Callable | None = None) 
     return Job(key=key, payload={"scene": raw, "source": scene.source}, label=label)
 
 
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, (str, int, float, bool)) or value is None:
-        return value
-    return str(value)
-
-
 def simulate_run(payload: Mapping[str, Any]) -> dict[str, Any]:
     """Simulate one scene: ``{"summary": {...}, "curve": {"strain": [...], "stress_pa": [...]}}``.
 
@@ -65,4 +54,4 @@ def simulate_run(payload: Mapping[str, Any]) -> dict[str, Any]:
     scene = parse_scene(payload["scene"], payload["source"])
     result = simulate(scene, progress=False)
     curve = {name: np.asarray(result.curve[name], dtype=float).tolist() for name in CURVE_COLUMNS}
-    return {"summary": _jsonable(result.summary), "curve": curve}
+    return {"summary": jsonable(result.summary, keep_nan=True), "curve": curve}

@@ -7,11 +7,9 @@ keeps plain SI numbers.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 
-import numpy as np
-
+from ..jsonable import dumps, jsonable
 from .analysis import Analysis
 from .consistency import FLAG_THRESHOLD, summary
 
@@ -125,23 +123,9 @@ def _fit_text(fit: dict) -> str:
     return f"slope = {fit['slope']:.4g} {fit['slope_unit']} (r² = {fit['r_squared']:.3f}, {fit['n']} points)"
 
 
-def _plain(obj):
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
-
-
 def to_json(analysis: Analysis) -> str:
     """The analysis as JSON (SI numbers; NaN as null), with the checks and their summary."""
-    data = _plain(dataclasses.replace(analysis, checks=[]))
+    data = jsonable(dataclasses.replace(analysis, checks=[]))
     data["checks"] = [c.as_dict() for c in analysis.checks]
     data["summary"] = summary(analysis.checks)
-    return json.dumps(data, indent=2, ensure_ascii=False) + "\n"
+    return dumps(data, indent=2, ensure_ascii=False) + "\n"
