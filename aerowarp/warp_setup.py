@@ -25,7 +25,11 @@ def _init_without_driver_notice() -> None:
     import tempfile
 
     sys.stderr.flush()
-    saved = os.dup(2)
+    try:
+        saved = os.dup(2)
+    except OSError:   # no stderr to filter (a closed descriptor 2)
+        wp.init()
+        return
     with tempfile.TemporaryFile() as captured:
         os.dup2(captured.fileno(), 2)
         try:
