@@ -172,3 +172,24 @@ def test_log_block_makes_multiplicative_scatter_additive_and_keeps_raw_error_tab
     residual = [noise(rng)]
     report = linear_diagnosis([blocks()[0]], [noise(rng)], base, cand, raw=RawView([raw], residual, base, {"rate": [3 * X]}))
     assert report["errors"] == linear_diagnosis([raw], residual, base, cand)["errors"]
+
+
+def test_a_chaotic_signature_measured_on_the_model_seeds_fakes_a_detection_on_other_seeds_it_does_not():
+    """An effect that only decorrelates the trajectory (its runs are new draws of the specimen scatter) has a
+    signature mean(effect runs) - mean(base runs). On the model's own seeds that signature holds minus the
+    model's seed noise, which the residual (data - model) holds too: u . z is biased upwards and nothing
+    hidden is "found". With the signature's base runs on other seeds (as ``diagnose`` does) it is not."""
+    rng = np.random.default_rng(11)
+    mean = lambda group, i: np.mean([s[i] for s in group], axis=0)
+    found = {"same seeds": [], "other seeds": []}
+    for _ in range(60):
+        data, model, effect_runs, other_base = (_specimens(rng, n, scale=1.0) for n in (5, 4, 4, 4))
+        residual = [mean(data, i) - mean(model, i) for i in range(2)]
+        stacked = lambda group: np.vstack([np.concatenate([s[0] - mean(group, 0), s[1] - mean(group, 1)]) for s in group])
+        terms = [mean_deviation_term(stacked(data), "data"), mean_deviation_term(stacked(model), "model seeds")]
+        for key, base_runs in (("same seeds", model), ("other seeds", other_base)):
+            chaos = Candidate("chaos", [mean(effect_runs, i) - mean(base_runs, i) for i in range(2)])
+            verdict = linear_diagnosis(blocks(), residual, BASE, [chaos], variance_terms=terms)["verdict"]
+            found[key].append(verdict["kind"] == "effect")
+    assert np.mean(found["same seeds"]) >= 0.3
+    assert np.mean(found["other seeds"]) <= 0.06

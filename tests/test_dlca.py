@@ -294,3 +294,25 @@ def test_unplaceable_volume_fraction_below_the_early_limit_stalls_with_an_input_
     with pytest.raises(InputError) as error:
         place_spheres(rng, radii, box, "scene.toml", trials=4, trial_budget=400, max_idle_rounds=5)
     assert error.value.field == "structure.particles" and "larger box" in error.value.fix
+
+
+def test_a_placement_that_stalls_near_the_packing_limit_finishes_in_the_largest_voids():
+    """The small thesis scene's seed 4 draws radii that fill 38.6 % of its box: random trials alone stall
+    with 2 spheres left; the second attempt puts stragglers into the largest voids, without contacts.
+    A placement that never stalls is exactly the random one."""
+    from aerowarp.structure.dlca import _random_sequential_addition, draw_radii
+    root = Path(__file__).resolve().parents[1]
+    params = load_scene(root / "scenes/thesis_compression_small.toml", {"structure.seed": 4}).structure
+    rng = np.random.Generator(np.random.PCG64(params.seed))
+    radii, box = draw_radii(rng, params), np.asarray(params.box_m)
+    positions = place_spheres(rng, radii, box, "scene.toml", params.contact_gap_fraction)
+    pairs = cKDTree(positions, boxsize=box).query_pairs(2 * radii.max(), output_type="ndarray")
+    d = positions[pairs[:, 1]] - positions[pairs[:, 0]]
+    d -= box * np.round(d / box)
+    assert np.all(np.linalg.norm(d, axis=1) > radii[pairs[:, 0]] + radii[pairs[:, 1]])
+    plain = load_scene(root / "scenes/thesis_compression_small.toml").structure
+    first, second = (np.random.Generator(np.random.PCG64(plain.seed)) for _ in range(2))
+    r1, r2 = draw_radii(first, plain), draw_radii(second, plain)
+    np.testing.assert_array_equal(place_spheres(first, r1, box, "scene.toml", plain.contact_gap_fraction),
+                                  _random_sequential_addition(second, r2, box, "scene.toml", plain.contact_gap_fraction,
+                                                              16, None, 80, None))

@@ -21,7 +21,7 @@ def register(subparsers) -> None:
     parser.add_argument("--alpha", type=float, default=0.01, help="family-wise significance level [1] (default 0.01)")
     parser.add_argument("--model-seeds", type=int, default=4, metavar="K",
                         help="structure seeds of the model (default 4): their scatter is measured and enters the noise; 1 assumes "
-                             "the model scatters like one more specimen")
+                             "the model scatters like one more specimen. The signatures run on K further seeds")
     parser.set_defaults(func=run)
 
 

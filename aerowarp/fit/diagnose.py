@@ -14,7 +14,11 @@ Method (linear, with common random numbers):
    only chooses the test directions; the noise itself is *measured*;
 2. base-parameter sensitivities J_b (finite differences of the model in each base parameter) and each
    candidate's signature s_k (the change of the model when the effect moves from null to its probe
-   strength), both on the same K seeds and averaged, whitened;
+   strength), each a per-seed change on K *other* structure seeds (common random numbers within a
+   signature) and averaged, whitened. The signatures' seeds are disjoint from the model's of step 1:
+   an effect that decorrelates the DEM trajectory (chaos) carries the base runs' seed noise into its
+   signature with a minus sign, and on the same seeds that noise would correlate with the residual's
+   and bias every t upwards (false positives on data with nothing hidden);
 3. what re-tuning the base parameters could absorb is projected out: P = I - Q Q^T with Q an
    orthonormal basis of span(J_b);
 4. each candidate is tested along its own projected signature u = P s_k: t = u . z / sqrt(Var(u . z)),
@@ -533,7 +537,9 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
              base_step: float = DEFAULT_BASE_STEP, model_seeds: int = DEFAULT_MODEL_SEEDS) -> dict:
     """Simulate the base model, its base-parameter sensitivities and every candidate's signature on the same
     ``model_seeds`` structure seeds (common random numbers), then :func:`linear_diagnosis` with the noise
-    measured from the replicates and the model's seeds. Returns the JSON-ready report."""
+    measured from the replicates and the model's seeds. The base model of the residual runs on the scene's
+    seeds (:func:`~aerowarp.fit.compare.model_seeds_of`, as ``compare``), the sensitivities and signatures
+    on the next ``model_seeds`` seeds (module docstring, step 2). Returns the JSON-ready report."""
     from ..effects.base import get_effect, list_effects
     from .compare import comparable, model_seeds_of, predictions, run_scenes, scenes_for_targets
     from .targets import designs_present, simulated_targets, skipped_tests
@@ -544,14 +550,16 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     effects = [get_effect(n, "--candidates") for n in names if n not in present]
     base_values = {p: _get_path(scene, p) for p in base_parameters}
     seeds = model_seeds_of(scene, model_seeds)
+    signature_seeds = [seed + len(seeds) for seed in seeds]
 
     variants: list[tuple[str, dict]] = [("base", {})]
     variants += [(f"base:{p}", {p: base_values[p] * (1.0 + base_step)}) for p in base_parameters]
     variants += [(f"effect:{e.name}", candidate_overrides(scene, e)) for e in effects]
     base_scenes = scenes_for_targets(scene, sims)
     scenes, labels, index = [], [], {}
-    for seed in seeds:
-        for label, changes in variants:
+    runs = [(seed, variants[:1]) for seed in seeds] + [(seed, variants) for seed in signature_seeds]
+    for seed, seed_variants in runs:
+        for label, changes in seed_variants:
             for k, target in enumerate(sims):
                 if label.startswith("effect:"):
                     effect = get_effect(label.split(":", 1)[1])
@@ -567,11 +575,11 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
                 for k in range(len(sims))]
         return predictions(sims, recs)
 
-    def mean_preds(label):
-        per_seed = [preds(label, seed) for seed in seeds]
+    def mean_preds(label, seed_list):
+        per_seed = [preds(label, seed) for seed in seed_list]
         return [np.mean([p[b] for p in per_seed], axis=0) for b in range(len(per_seed[0]))], per_seed
 
-    base_pred, base_per_seed = mean_preds("base")
+    base_pred, base_per_seed = mean_preds("base", seeds)
     all_blocks = [b for t in sims for b in t.blocks]
     blocks, kept, missing = comparable(all_blocks, base_pred)
     keep = [bool(np.all(np.isfinite(p))) for p in base_pred]
@@ -582,15 +590,21 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     # raw units: the error tables; log units (log_block): the statistics, per seed then averaged (common random numbers)
     stats_blocks = [log_block(b) for b in blocks]
     floors = [log_floor(b) for b in blocks]
-    base_seeds = [kept_only(p) for p in base_per_seed]
-    base_log = [[log_transform(v, f) for v, f in zip(p, floors)] for p in base_seeds]
+    def logs(per_seed):
+        return [[log_transform(v, f) for v, f in zip(kept_only(p), floors)] for p in per_seed]
+
+    base_log = logs(base_per_seed)
+    signature_base, signature_base_per_seed = mean_preds("base", signature_seeds)
+    signature_base_log = logs(signature_base_per_seed)
 
     def change(label, per_unit: float = 1.0):
-        """(raw change of the seed-mean model, mean over seeds of the change of g) of ``label`` against the base, per unit."""
-        q_mean, q_seeds = mean_preds(label)
-        raw_change = [np.nan_to_num((q - b0) / per_unit) for q, b0 in zip(kept_only(q_mean), kept)]
-        log_change = [np.nan_to_num(np.mean([log_transform(kept_only(q)[j], floors[j]) - b[j] for q, b in zip(q_seeds, base_log)],
-                                            axis=0) / per_unit) for j in range(len(kept))]
+        """(raw change of the seed-mean model, mean over seeds of the change of g) of ``label`` against the
+        base on the signature seeds, per unit."""
+        q_mean, q_seeds = mean_preds(label, signature_seeds)
+        q_log = logs(q_seeds)
+        raw_change = [np.nan_to_num((q - b0) / per_unit) for q, b0 in zip(kept_only(q_mean), kept_only(signature_base))]
+        log_change = [np.nan_to_num(np.mean([q[j] - b[j] for q, b in zip(q_log, signature_base_log)], axis=0) / per_unit)
+                      for j in range(len(kept))]
         return raw_change, log_change
 
     residual = [b.measured - p for b, p in zip(blocks, kept)]
@@ -616,6 +630,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
         row["conditions"] = e.conditions
     report["scene"] = scene.source
     report["model_seeds"] = seeds
+    report["signature_seeds"] = signature_seeds
     report["already_in_scene"] = present
     report["tests"] = [{"id": t.test_id, "replicates": t.replicate_ids, "kind": t.kind, "conditions": t.conditions,
                         "regimes": t.regimes.summary() if t.regimes else {}} for t in sims]

@@ -68,6 +68,41 @@ def _wrap(x: np.ndarray, box: np.ndarray) -> np.ndarray:
     return np.where(x >= box, 0.0, x)
 
 
+def place_in_largest_void(rng: np.random.Generator, positions: np.ndarray, radii: np.ndarray, placed: np.ndarray,
+                          waiting: np.ndarray, box: np.ndarray, gap_fraction: float, points_per_axis: int = 48) -> int | None:
+    """Put the largest of the ``waiting`` spheres that fits at the point of a jittered grid (``points_per_axis``^3
+    over the periodic box [m]) farthest from every placed sphere's surface; its index (``positions`` updated),
+    or None when none fits.
+
+    Random trials find the last free pockets of a box filled near the random-packing limit with
+    probability ~ their volume; the grid finds them by their clearance (the 16 nearest centres, then an
+    exact check of the chosen point against every sphere in reach)."""
+    tree = cKDTree(positions[placed], boxsize=box)
+    k = min(16, placed.size)
+
+    def clearance(points):
+        distance, nearest = tree.query(points, k=k)
+        return np.min(distance.reshape(len(points), k) - radii[placed][nearest.reshape(len(points), k)], axis=1)
+
+    spacing = box / points_per_axis
+    axes = [(np.arange(points_per_axis) + rng.random()) * step for step in spacing]
+    grid = _wrap(np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3), box)
+    coarse = clearance(grid)
+    # refine around the 32 best grid points on a finer local grid (8^3 points over +- one spacing)
+    local = np.stack(np.meshgrid(*[np.linspace(-1.0, 1.0, 8)] * 3, indexing="ij"), axis=-1).reshape(-1, 3) * spacing
+    fine = _wrap((grid[np.argsort(-coarse)[:32], None, :] + local[None]).reshape(-1, 3), box)
+    best = fine[int(np.argmax(clearance(fine)))]
+    around = tree.query_ball_point(best, 2.0 * radii.max() * (1.0 + gap_fraction))
+    others = radii[placed][around]
+    centre_gaps = np.linalg.norm(_minimum_image(positions[placed][around] - best, box), axis=1) - others
+    for sphere in waiting[np.argsort(-radii[waiting], kind="stable")]:
+        r = radii[sphere]
+        if np.all(centre_gaps - r > gap_fraction * np.minimum(r, others)):
+            positions[sphere] = best
+            return int(sphere)
+    return None
+
+
 def place_spheres(rng: np.random.Generator, radii: np.ndarray, box: np.ndarray, source: str,
                   gap_fraction: float = 0.0, trials: int = 16, trial_budget: int | None = None,
                   max_idle_rounds: int = 80) -> np.ndarray:
@@ -78,9 +113,39 @@ def place_spheres(rng: np.random.Generator, radii: np.ndarray, box: np.ndarray, 
     member, are shared by the spheres still waiting, at most 4096 each, so stragglers get more), keeps
     the first that keeps a gap > ``gap_fraction`` x the smaller radius to every placed sphere
     (periodic cKDTree), then drops the later of any two newly placed spheres that come that close.
-    So no two spheres start in contact. Raises InputError on ``structure.particles`` when
-    ``max_idle_rounds`` rounds in a row place nothing.
+    So no two spheres start in contact. Near the random-packing limit the last spheres may find no
+    pocket in ``max_idle_rounds`` rounds: the placement then starts again (same generator, going on)
+    and, once at most ``N / STRAGGLER_DIVISOR`` spheres wait, puts one that waited ``VOID_SEARCH_AFTER``
+    rounds into the largest void (:func:`place_in_largest_void`); a placement that never stalls is unchanged. Raises InputError on
+    ``structure.particles`` when that stalls too.
     """
+    try:
+        return _random_sequential_addition(rng, radii, box, source, gap_fraction, trials, trial_budget, max_idle_rounds, None)
+    except PlacementStalled:
+        try:
+            return _random_sequential_addition(rng, radii, box, source, gap_fraction, trials, trial_budget, max_idle_rounds,
+                                               VOID_SEARCH_AFTER)
+        except PlacementStalled as stalled:
+            raise stalled.error from None
+
+
+VOID_SEARCH_AFTER = 3
+"""Idle rounds after which the second placement attempt puts a waiting sphere into the largest void."""
+STRAGGLER_DIVISOR = 10
+"""The void search serves stragglers only: at most N/10 (or 4) spheres left; more means the box is too full."""
+
+
+class PlacementStalled(Exception):
+    """Random sequential addition placed nothing for too many rounds; ``error`` is the user-facing InputError."""
+
+    def __init__(self, error: InputError):
+        super().__init__(str(error))
+        self.error = error
+
+
+def _random_sequential_addition(rng, radii, box, source, gap_fraction, trials, trial_budget, max_idle_rounds,
+                                void_after: int | None) -> np.ndarray:
+    """One placement attempt (see :func:`place_spheres`); ``void_after``: idle rounds before a void search, None: never."""
     n = radii.size
     fraction = float(np.sum(4.0 / 3.0 * np.pi * radii ** 3) / np.prod(box))
     fix = "use fewer particles, smaller radii or a larger box_m"
@@ -125,10 +190,15 @@ def place_spheres(rng: np.random.Generator, radii: np.ndarray, box: np.ndarray, 
         waiting = np.concatenate([candidates[~found], chosen[~keep]])
         queue = np.concatenate([candidates[np.isin(candidates, waiting)], rest])
         idle = 0 if keep.any() else idle + 1
+        if void_after is not None and idle >= void_after and 0 < queue.size <= max(4, n // STRAGGLER_DIVISOR):
+            sphere = place_in_largest_void(rng, positions, radii, placed, queue, box, gap_fraction)
+            if sphere is not None:
+                placed = np.append(placed, sphere)
+                queue, idle = queue[queue != sphere], 0
         if idle > max_idle_rounds:
-            raise InputError(source, "structure.particles",
-                             f"random placement of {n} non-overlapping spheres ({100 * fraction:.1f} % of the box) "
-                             f"stalled with {queue.size} left after {max_idle_rounds} rounds without progress", fix)
+            raise PlacementStalled(InputError(
+                source, "structure.particles", f"random placement of {n} non-overlapping spheres ({100 * fraction:.1f} % "
+                f"of the box) stalled with {queue.size} left after {max_idle_rounds} rounds without progress", fix))
     return positions
 
 
