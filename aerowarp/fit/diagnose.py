@@ -658,7 +658,8 @@ def format_report(report: dict) -> str:
               + (f"{worst['test']} {worst['regime']} {worst['shape']} (t = {worst['t']:.1f}, {worst['dof']:.1f} dof, "
                  f"p corrected = {worst['p_corrected']:.2g})" if worst else "none"),
               "Noise: " + "; ".join(t["source"] if isinstance(t, dict) else str(t) for t in report.get("noise_terms", [])),
-              f"Statistics: {report.get('statistics_units', 'the quantities themselves')}", "",
+              f"Statistics: {report.get('statistics_units', 'the quantities themselves')}",
+              f"Seeds: model {report.get('model_seeds', '?')}, signatures and base sensitivities {report.get('signature_seeds', '?')}", "",
               "Candidates, ranked by the chi2 each is expected to remove:",
               f"  {'effect':<26}{'t^2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'strength':>11}{'error now->after':>18}  fixes"]
     for row in report["candidates"]:
