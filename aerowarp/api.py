@@ -137,13 +137,12 @@ def summarize(scene: Scene, model: Model, run: RunOutput, structure: Structure, 
     }
 
 
-def surface_meter(scene: Scene) -> SurfaceAreaMeter | None:
-    """The scene's surface-area measurement (``protocol.surface_area_rows`` of the logged rows), or None when off."""
-    protocol = scene_protocol(scene)
+def surface_meter(protocol: ProtocolParams, material: Material) -> SurfaceAreaMeter | None:
+    """The run's surface-area measurement (``protocol.surface_area_rows`` of the logged rows), or None when off."""
     if protocol.surface_area_rows == 0:
         return None
     every = max(1, math.ceil(protocol.log_rows / protocol.surface_area_rows))
-    return SurfaceAreaMeter(scene_material(scene).skeletal_density_kg_m3, protocol.surface_probe_radius_m, every)
+    return SurfaceAreaMeter(material.skeletal_density_kg_m3, protocol.surface_probe_radius_m, every)
 
 
 def simulate(scene: Scene, structure: Structure | None = None, recorders: Sequence[Recorder] = (), progress: bool = False,
@@ -162,7 +161,8 @@ def simulate(scene: Scene, structure: Structure | None = None, recorders: Sequen
     protocol = make_protocol(protocol_params, model)
     setup = time.perf_counter() - started
     run = run_protocol(solver, protocol, recorders, progress=progress, log_rows=protocol_params.log_rows,
-                       max_steps=protocol_params.max_steps, source=scene.source, surface=surface_meter(scene))
+                       max_steps=protocol_params.max_steps, source=scene.source,
+                       surface=surface_meter(protocol_params, model.material))
     summary = summarize(scene, model, run, structure, setup, protocol)
     for recorder in recorders:
         recorder.finish(run.final_frame, summary)

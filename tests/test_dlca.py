@@ -315,4 +315,4 @@ def test_a_placement_that_stalls_near_the_packing_limit_finishes_in_the_largest_
     r1, r2 = draw_radii(first, plain), draw_radii(second, plain)
     np.testing.assert_array_equal(place_spheres(first, r1, box, "scene.toml", plain.contact_gap_fraction),
                                   _random_sequential_addition(second, r2, box, "scene.toml", plain.contact_gap_fraction,
-                                                              16, None, 80, None))
+                                                              16, None, 80, void_after=None))

@@ -139,6 +139,7 @@ def _fractal_text(fit: dict) -> str:
 
 def format_report(report: dict) -> str:
     """The analysis as an aligned two-column text table."""
+    from ..structure.surface import SILICA_DENSITY_KG_M3
     dead = report["dead_ends"]
     fractal = report["fractal_dimension"]
     histogram = ", ".join(f"{k}:{v}" for k, v in sorted(report["coordination_histogram"].items(), key=lambda kv: int(kv[0])))
@@ -166,7 +167,7 @@ def format_report(report: dict) -> str:
         ("g(r) first peak", _number(report["g_r_first_peak_m"], "m")),
         ("N2-accessible surface", f"{_number(report['n2_accessible_surface_fraction'])} of the particles' area, "
                                   f"{_number(_per_gram(report['specific_surface_area_silica_m2_per_kg']), 'm^2/g')} "
-                                  "at silica's 2200 kg/m^3"),
+                                  f"at silica's {SILICA_DENSITY_KG_M3:g} kg/m^3"),
         ("seconds", _number(report["seconds"], "s", 3)),
     ]
     width = max(len(label) for label, _ in rows)

@@ -85,15 +85,10 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     grid = args.grid if args.grid is not None else (study.grid if study else False)
     seeds = args.seeds if args.seeds is not None else (study.seeds if study else 1)
     sweep_points(scene, varies, grid, seeds)          # refuse a bad sweep before starting any worker
-    with executor_from_args(args) as executor:
-        print(f"aerowarp sweep: {scene.name}: {', '.join(f'{v.name} ({len(v.values)} values)' for v in varies)}"
-              f"{' on a grid' if grid else ', one at a time'}, {seeds} seed(s); executor: {executor.describe()}",
-              file=sys.stderr)
-        outcome = run_sweep(scene, varies, executor, grid, seeds)
-        cache_folder = executor.cache.folder if executor.cache is not None else None
-    with atomic_dir(args.out, overwrite=args.overwrite) as tmp:
-        figures = write_sweep_outputs(outcome, tmp)
-    _print_run_stats(outcome.stats)
+    banner = (f"aerowarp sweep: {scene.name}: {', '.join(f'{v.name} ({len(v.values)} values)' for v in varies)}"
+              f"{' on a grid' if grid else ', one at a time'}, {seeds} seed(s)")
+    outcome, figures, cache_folder = _run_and_write(args, banner, lambda executor: run_sweep(scene, varies, executor, grid, seeds),
+                                                    write_sweep_outputs)
     for row in outcome.slopes:
         if row["feature"] in ("modulus_pa", "stress_at_77_pa"):
             print(f"  d {row['feature']} / d {row['parameter']} = {row['slope']:.4g} {row['slope_unit']}"
@@ -108,14 +103,10 @@ def _run_sobol(args: argparse.Namespace, scene, varies, samples: int) -> int:
     from ..fit.sobol import factors_of, run_sobol, saltelli_design, write_sobol_outputs
 
     saltelli_design(len(factors_of(varies)), samples, args.sobol_seed)   # refuse a bad study before any worker
-    with executor_from_args(args) as executor:
-        print(f"aerowarp sweep --sobol: {scene.name}: {', '.join(v.name for v in varies)}, "
-              f"{samples * (len(varies) + 2)} runs; executor: {executor.describe()}", file=sys.stderr)
-        outcome = run_sobol(scene, varies, executor, samples, args.sobol_seed)
-        cache_folder = executor.cache.folder if executor.cache is not None else None
-    with atomic_dir(args.out, overwrite=args.overwrite) as tmp:
-        figures = write_sobol_outputs(outcome, tmp)
-    _print_run_stats(outcome.stats)
+    banner = f"aerowarp sweep --sobol: {scene.name}: {', '.join(v.name for v in varies)}, {samples * (len(varies) + 2)} runs"
+    outcome, figures, cache_folder = _run_and_write(args, banner, lambda executor: run_sobol(scene, varies, executor, samples,
+                                                                                             args.sobol_seed),
+                                                    write_sobol_outputs)
     for row in outcome.indices:
         if row["feature"] in ("modulus_pa", "stress_at_77_pa"):
             print(f"  {row['feature']}: {row['parameter']}: S = {row['first_order']:.2f} "
@@ -128,9 +119,19 @@ def _run_sobol(args: argparse.Namespace, scene, varies, samples: int) -> int:
     return 0
 
 
-def _print_run_stats(stats) -> None:
+def _run_and_write(args: argparse.Namespace, banner: str, run, write):
+    """Run a study (``run(executor)``) on the executor the arguments name, write its outputs (``write(outcome,
+    folder)``) into ``--out`` atomically and print the run counts; (outcome, figures, cache folder or None)."""
+    with executor_from_args(args) as executor:
+        print(f"{banner}; executor: {executor.describe()}", file=sys.stderr)
+        outcome = run(executor)
+        cache_folder = executor.cache.folder if executor.cache is not None else None
+    with atomic_dir(args.out, overwrite=args.overwrite) as tmp:
+        figures = write(outcome, tmp)
+    stats = outcome.stats
     print(f"{stats.total} runs: {stats.executed} simulated ({stats.backend}), {stats.cached} from the cache, "
           f"{stats.wall_s:.1f} s", file=sys.stderr)
+    return outcome, figures, cache_folder
 
 
 def _print_cache(folder) -> None:

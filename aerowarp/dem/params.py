@@ -12,6 +12,7 @@ import math
 
 from ..config import param
 from ..errors import InputError
+from ..structure.surface import SILICA_DENSITY_KG_M3
 
 BOND_MODELS = ("parallel", "contact", "none")
 
@@ -22,7 +23,7 @@ class Material:
 
     # balls (linear contact model; ball stiffnesses combine in series at a contact)
     density_kg_m3: float = param(480.0, unit="kg/m^3", doc="ball density (Table 7: the aerogel's bulk density)", gt=0.0)
-    skeletal_density_kg_m3: float = param(2200.0, unit="kg/m^3", doc="density of the particles' own solid (amorphous silica "
+    skeletal_density_kg_m3: float = param(SILICA_DENSITY_KG_M3, unit="kg/m^3", doc="density of the particles' own solid (amorphous silica "
                                           "~2200); only the specific surface area uses it, the ball masses use density_kg_m3", gt=0.0)
     kn_n_per_m: float = param(135.0, unit="N/m", doc="ball normal stiffness kn (contact: kn_A*kn_B/(kn_A+kn_B))", gt=0.0)
     ks_n_per_m: float = param(130.0, unit="N/m", doc="ball shear stiffness ks (in series like kn)", ge=0.0)

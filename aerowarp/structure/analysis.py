@@ -16,10 +16,7 @@ from . import fractal
 from .graph import (clusters, contact_gap_fraction, dead_ends, pair_distances, periodic_axes, periodic_tree,
                     structure_contacts, unique_pairs)
 from .structure import Structure
-from .surface import NITROGEN_PROBE_RADIUS_M, accessible_fractions, specific_surface_area
-
-SILICA_DENSITY_KG_M3 = 2200.0
-"""Skeletal density of amorphous silica [kg/m^3], for the structure's specific surface area (BET, Table 4)."""
+from .surface import NITROGEN_PROBE_RADIUS_M, SILICA_DENSITY_KG_M3, accessible_fractions, area_per_mass
 
 
 def lens_volume(r1, r2, d):
@@ -173,11 +170,15 @@ def _first_peak(structure: Structure) -> float | None:
     return float(r[int(np.argmax(g))]) if np.any(g > 0) else None
 
 
-def n2_accessible_fraction(structure: Structure) -> float:
-    """Fraction [1] of the particles' total surface a N2 molecule can touch (area-weighted, :mod:`.surface`)."""
+def n2_surface(structure: Structure) -> dict:
+    """The surface a N2 molecule can touch (:mod:`.surface`): its fraction [1] of the particles' total surface,
+    and per kg [m^2/kg] for particles of silica's skeletal density."""
+    if structure.n == 0:
+        return {"n2_accessible_surface_fraction": None, "specific_surface_area_silica_m2_per_kg": None}
     radii = np.asarray(structure.radii, np.float64)
     fractions = accessible_fractions(structure.positions, radii, NITROGEN_PROBE_RADIUS_M, structure.box, structure.periodic)
-    return float(np.sum(fractions * radii ** 2) / np.sum(radii ** 2))
+    return {"n2_accessible_surface_fraction": float(np.sum(fractions * radii ** 2) / np.sum(radii ** 2)),
+            "specific_surface_area_silica_m2_per_kg": area_per_mass(fractions, radii, SILICA_DENSITY_KG_M3)}
 
 
 def analyze_structure(structure: Structure, gap_fraction: float | None = None) -> dict:
@@ -223,8 +224,6 @@ def analyze_structure(structure: Structure, gap_fraction: float | None = None) -
         "largest_cluster": len(components[0]) if components else 0,
         "largest_cluster_fraction": len(components[0]) / n if n else 0.0,
         "g_r_first_peak_m": _first_peak(structure) if n > 1 else None,
-        "n2_accessible_surface_fraction": n2_accessible_fraction(structure) if n else None,
-        "specific_surface_area_silica_m2_per_kg": (specific_surface_area(structure.positions, structure.radii, SILICA_DENSITY_KG_M3,
-                                                                         box=structure.box, periodic=structure.periodic) if n else None),
+        **n2_surface(structure),
         "notes": notes,
     }

@@ -27,6 +27,7 @@ Conventions (stated because they shape the structure):
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 
@@ -119,12 +120,13 @@ def place_spheres(rng: np.random.Generator, radii: np.ndarray, box: np.ndarray, 
     rounds into the largest void (:func:`place_in_largest_void`); a placement that never stalls is unchanged. Raises InputError on
     ``structure.particles`` when that stalls too.
     """
+    attempt = functools.partial(_random_sequential_addition, rng, radii, box, source, gap_fraction, trials, trial_budget,
+                                max_idle_rounds)
     try:
-        return _random_sequential_addition(rng, radii, box, source, gap_fraction, trials, trial_budget, max_idle_rounds, None)
+        return attempt(void_after=None)
     except PlacementStalled:
         try:
-            return _random_sequential_addition(rng, radii, box, source, gap_fraction, trials, trial_budget, max_idle_rounds,
-                                               VOID_SEARCH_AFTER)
+            return attempt(void_after=VOID_SEARCH_AFTER)
         except PlacementStalled as stalled:
             raise stalled.error from None
 

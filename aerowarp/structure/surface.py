@@ -20,6 +20,8 @@ from .graph import periodic_axes, periodic_tree
 
 NITROGEN_PROBE_RADIUS_M = 0.182e-9
 """Half the kinetic diameter of N2 (0.364 nm), the adsorbate of a BET measurement [m]."""
+SILICA_DENSITY_KG_M3 = 2200.0
+"""Skeletal density of amorphous silica [kg/m^3], the default density of the particles' own solid."""
 
 
 def sphere_points(count: int) -> np.ndarray:
@@ -71,9 +73,14 @@ def specific_surface_area(positions, radii, skeletal_density_kg_m3: float, probe
                           box=None, periodic=(False, False, False), points_per_sphere: int = 48) -> float:
     """Specific surface area [m^2/kg]: sum_i f_i 4 pi R_i^2 / sum_i rho_s 4/3 pi R_i^3, f_i from
     :func:`accessible_fractions`; ``skeletal_density_kg_m3`` [kg/m^3] is the particles' own density."""
+    fractions = accessible_fractions(positions, radii, probe_radius_m, box, periodic, points_per_sphere)
+    return area_per_mass(fractions, radii, skeletal_density_kg_m3)
+
+
+def area_per_mass(fractions, radii, skeletal_density_kg_m3: float) -> float:
+    """sum_i f_i 4 pi R_i^2 / sum_i rho_s 4/3 pi R_i^3 [m^2/kg] from the accessible fractions f_i [1] and radii [m]."""
     radii = np.asarray(radii, np.float64)
     if radii.size == 0:
         return math.nan
-    fractions = accessible_fractions(positions, radii, probe_radius_m, box, periodic, points_per_sphere)
-    area = float(np.sum(fractions * 4.0 * math.pi * radii ** 2))
+    area = float(np.sum(np.asarray(fractions) * 4.0 * math.pi * radii ** 2))
     return area / (skeletal_density_kg_m3 * 4.0 / 3.0 * math.pi * float(np.sum(radii ** 3)))
