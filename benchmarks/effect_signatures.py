@@ -38,12 +38,16 @@ def on_grid(record: dict, column: str, grid: np.ndarray) -> np.ndarray:
     x = path_coordinate(np.asarray(record["curve"]["strain"], float))
     values = np.asarray(record["curve"][column], float)
     measured = np.isfinite(values)
+    if not measured.any():           # e.g. the lateral strain of a specimen with periodic sides
+        return np.full(grid.shape, np.nan)
     return np.interp(grid, x[measured], values[measured])
 
 
 def detectability(base: np.ndarray, changed: np.ndarray, column: str) -> float:
     """RMS of the seed-mean change over RMS of the base seed scatter; rows are seeds, columns curve points."""
     from aerowarp.fit.diagnose import LOG_FLOOR_FRACTION, log_transform
+    if not np.all(np.isfinite(base)):
+        return float("nan")
     scale = float(np.max(np.abs(base.mean(axis=0)))) or 1.0
     if column == "stress_pa":
         base, changed = (log_transform(a, LOG_FLOOR_FRACTION * scale) for a in (base, changed))

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from aerowarp.fit.diagnose import Candidate, bounded_coefficient, drop_p_value, linear_diagnosis, orthonormal_basis, project_out
+from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded_coefficient, drop_p_value, linear_diagnosis,
+                                   orthonormal_basis, overall_error, project_out, signature_reliability)
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
 
@@ -193,3 +194,63 @@ def test_a_chaotic_signature_measured_on_the_model_seeds_fakes_a_detection_on_ot
             found[key].append(verdict["kind"] == "effect")
     assert np.mean(found["same seeds"]) >= 0.3
     assert np.mean(found["other seeds"]) <= 0.06
+
+
+def _seed_signature(rng, truth, seeds=8, scale=1.0):
+    """A candidate measured on ``seeds`` seeds: each seed's change is ``truth`` (per block) plus a new specimen
+    deviation (the trajectory decorrelates); the candidate holds the seed mean and each seed's deviation from it."""
+    per_seed = [[t + dev for t, dev in zip(truth, specimen)] for specimen in _specimens(rng, seeds, scale)]
+    mean = [np.mean([s[i] for s in per_seed], axis=0) for i in range(2)]
+    return mean, [[s[i] - mean[i] for i in range(2)] for s in per_seed]
+
+
+def test_signature_reliability_is_about_one_for_seed_noise_and_large_for_a_real_change():
+    rng = np.random.default_rng(21)
+    w = Whitener(blocks())
+    ratios = {}
+    for key, truth in (("chaos", [0 * X, 0 * X]), ("real", [5 * v for v in CANDIDATES[0].signature])):
+        values = []
+        for _ in range(30):
+            mean, deviations = _seed_signature(rng, truth)
+            values.append(signature_reliability(w(mean), np.vstack([w(d) for d in deviations])))
+        ratios[key] = np.median(values)
+    assert 0.5 < ratios["chaos"] < 1.6 < MIN_SIGNATURE_RELIABILITY < 10 * MIN_SIGNATURE_RELIABILITY < ratios["real"]
+    assert signature_reliability(w(CANDIDATES[0].signature), None) == np.inf   # no seed noise measured
+
+
+def test_a_candidate_whose_signature_is_seed_noise_is_never_named_even_beside_a_large_residual():
+    """A large real residual matches any noise vector in part: a chaotic candidate's t can exceed the threshold
+    (bond plasticity at t = 144 made rolling resistance 'significant' at t = 6 in the hidden-effect benchmark).
+    An unresolvable candidate is reported, ranked after the resolvable ones, and never named."""
+    rng = np.random.default_rng(22)
+    named, chaos_would_be_significant = [], []
+    for _ in range(20):
+        residual, terms = _estimated_noise_case(rng, 60.0, CANDIDATES[2])
+        mean, deviations = _seed_signature(rng, [0 * X, 0 * X], scale=3.0)
+        chaos = Candidate("chaos", mean, seed_deviations=deviations)
+        report = linear_diagnosis(blocks(), residual, BASE, [chaos, CANDIDATES[2]], variance_terms=terms)
+        rows = {row["effect"]: row for row in report["candidates"]}
+        assert not rows["chaos"]["resolvable"] and not rows["chaos"]["significant"]
+        assert report["candidates"][-1]["effect"] == "chaos"
+        chaos_would_be_significant.append(rows["chaos"]["p_value"] < 0.01)
+        named.append(report["verdict"].get("effect"))
+    assert all(name == "hump" for name in named)
+    assert any(chaos_would_be_significant)   # the case the rule guards against does occur
+
+
+def test_no_effect_verdict_names_the_candidates_the_design_cannot_resolve():
+    rng = np.random.default_rng(23)
+    residual, terms = _estimated_noise_case(rng)
+    mean, deviations = _seed_signature(rng, [0 * X, 0 * X], scale=3.0)
+    report = linear_diagnosis(blocks(), residual, BASE, [Candidate("chaos", mean, seed_deviations=deviations), CANDIDATES[1]],
+                              variance_terms=terms)
+    assert report["verdict"]["kind"] == "none"
+    assert report["verdict"]["not_resolvable"] == ["chaos"] and "cannot resolve chaos" in report["verdict"]["text"]
+
+
+def test_the_headline_error_is_a_stress_error_and_the_observables_join_it_on_request():
+    stress = blocks()
+    lateral = Block("a", "lateral_strain", "curve", X, X, np.ones_like(X), np.ones_like(X), 0.05, LABELS, 2.0)
+    residuals = [0.5 * np.ones_like(X), 1.5 * np.ones_like(X), np.ones_like(X)]   # relative RMS 0.05, 0.15, 0.5
+    assert overall_error(stress + [lateral], residuals) == pytest.approx(0.10)
+    assert overall_error(stress + [lateral], residuals, observables=True) == pytest.approx((0.05 + 0.15 + 0.5) / 3)

@@ -219,9 +219,10 @@ class Comparison:
     def errors(self) -> dict:
         return regime_errors(self.blocks, self.residuals)
 
-    def error(self) -> float:
-        """Headline error [1]: mean over tests of the relative RMS error."""
-        return overall_error(self.blocks, self.residuals)
+    def error(self, observables: bool = False) -> float:
+        """Headline error [1]: mean over tests of the relative RMS error; with ``observables``, over the tests
+        and every observable curve."""
+        return overall_error(self.blocks, self.residuals, observables)
 
     def features(self) -> list[dict]:
         rows = []

@@ -21,11 +21,15 @@ Method (linear, with common random numbers):
    and bias every t upwards (false positives on data with nothing hidden);
 3. what re-tuning the base parameters could absorb is projected out: P = I - Q Q^T with Q an
    orthonormal basis of span(J_b);
-4. each candidate is tested along its own projected signature u = P s_k: t = u . z / sqrt(Var(u . z)),
+4. a candidate is *resolvable* by the design when its projected signature is larger than its own seed noise
+   (:func:`signature_reliability` >= ``MIN_SIGNATURE_RELIABILITY``): a change that only decorrelates the DEM
+   trajectory has a seed-mean signature of pure noise, which a large residual can match by chance, so an
+   unresolvable candidate is reported but never named; each resolvable candidate is tested along its own
+   projected signature u = P s_k: t = u . z / sqrt(Var(u . z)),
    where Var(u . z) is the sum over the independent noise sources actually observed (each test's
    replicate deviations, n - 1 dof; the K model seeds' deviations, K - 1 dof; stated noise, known),
    with the Welch-Satterthwaite effective dof; the p-value is one-sided where the null is a bound
-   (every built-in effect), Bonferroni over the candidates. Its best coefficient a_k is clipped to the
+   (every built-in effect), Bonferroni over all the candidates. Its best coefficient a_k is clipped to the
    physical bounds, and its "t^2 drop" is the chi^2 it removes in units of the measured noise;
 5. candidates whose drops differ by less than ``ambiguity_chi2`` and whose projected signatures point
    the same way form an ambiguity group; the extra test that separates two of them is a test design
@@ -36,7 +40,8 @@ Method (linear, with common random numbers):
 7. verdict: the best candidate when it is significant and no segment stays significant after it is
    added; "unexplained residual in regime X" when a segment (X its regime) stays significant after the
    best candidate, or is significant after the base re-tune while no candidate is; else "no significant
-   missing effect". The family-wise false-positive rate is at most 2 alpha (candidates, then segments).
+   missing effect" (naming the candidates the design cannot resolve). The family-wise false-positive rate is at
+   most 2 alpha (candidates, then segments).
 """
 
 from __future__ import annotations
@@ -67,6 +72,24 @@ class Candidate:
     bounds: tuple[float, float] = (0.0, math.inf)
     shows_in: tuple[str, ...] = ()
     meaning: str = ""
+    seed_deviations: list[list[np.ndarray]] | None = None
+    """Per signature seed, its change minus the seed-mean ``signature`` (per block): the signature's own noise."""
+
+
+MIN_SIGNATURE_RELIABILITY = 2.0
+"""|signature|^2 over its expected squared seed noise [1] below which the design cannot resolve the effect (less
+than half of the measured signature is signal): a change that only decorrelates the DEM trajectory (chaos)
+gives ~1, whatever its size."""
+
+
+def signature_reliability(projected_signature: np.ndarray, projected_deviations: np.ndarray | None) -> float:
+    """R = |m|^2 / tr Cov(m) [1] of a seed-mean signature m from the K seeds' deviations d_s (rows, whitened and
+    projected like m): tr Cov(m) = sum_s |d_s|^2 / (K (K - 1)). R ~ 1 when m is seed noise only; inf without deviations."""
+    if projected_deviations is None or len(projected_deviations) < 2:
+        return math.inf
+    k = len(projected_deviations)
+    noise = float(np.sum(projected_deviations ** 2)) / (k * (k - 1))
+    return float(projected_signature @ projected_signature) / noise if noise > 0 else math.inf
 
 
 def orthonormal_basis(matrix: np.ndarray, rtol: float = 1e-8) -> np.ndarray:
@@ -153,10 +176,14 @@ def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> d
             "observables": {k: finish(v) for k, v in by_observable.items()}}
 
 
-def overall_error(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> float:
-    """The headline error [1]: the mean over tests of each test's relative RMS error."""
-    tests = regime_errors(blocks, residuals)["tests"]
-    return float(np.mean([t["relative_rms"] for t in tests.values()])) if tests else 0.0
+def overall_error(blocks: Sequence[Block], residuals: Sequence[np.ndarray], observables: bool = False) -> float:
+    """The headline error [1]: the mean over tests of each test's relative RMS error (stress curves and features);
+    with ``observables``, the mean over those and each observable curve's (lateral strain, broken bonds, ...)."""
+    errors = regime_errors(blocks, residuals)
+    values = [e["relative_rms"] for e in errors["tests"].values()]
+    if observables:
+        values += [e["relative_rms"] for e in errors["observables"].values()]
+    return float(np.mean(values)) if values else 0.0
 
 
 def _split(vector: np.ndarray, blocks: Sequence[Block]) -> list[np.ndarray]:
@@ -284,7 +311,6 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     errors_now = regime_errors(raw.blocks, raw.residual)
     errors_retuned = regime_errors(raw.blocks, _split(retuned_raw, raw.blocks))
 
-    k = max(len(candidates), 1)
     rows = []
     for cand in candidates:
         s = whiten(cand.signature)
@@ -301,17 +327,21 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         fitted_raw = raw_r - a * s_raw - (jb_raw @ delta if base_names else 0.0)
         errors_after = regime_errors(raw.blocks, _split(fitted_raw, raw.blocks))
         absorbed = 1.0 - float(ps @ ps) / float(s @ s) if float(s @ s) > 0 else 1.0
+        deviations = (None if cand.seed_deviations is None
+                      else np.vstack([project_out(basis, whiten(dev)) for dev in cand.seed_deviations]))
+        reliability = signature_reliability(ps, deviations)
+        resolvable = reliability >= MIN_SIGNATURE_RELIABILITY
         fixes_regimes = sorted(name for name, e in errors_after["regimes"].items()
                                if e["relative_rms"] < 0.8 * errors_retuned["regimes"][name]["relative_rms"])
         fixes_tests = sorted(name for name, e in errors_after["tests"].items()
                              if e["relative_rms"] < 0.8 * errors_retuned["tests"][name]["relative_rms"])
         rows.append({
             "effect": cand.name, "meaning": cand.meaning,
-            "chi2_drop": drop, "t": test["t"], "dof": test["dof"], "p_value": p, "p_value_corrected": min(1.0, p * k),
-            "significant": bool(p * k < alpha and drop > 0),
+            "chi2_drop": drop, "t": test["t"], "dof": test["dof"], "p_value": p,
             "coefficient": a, "signature_norm": float(math.sqrt(s @ s)),
             "signature_noise_units": float(math.sqrt(float(ps @ ps) ** 2 / variance)) if variance > 0 else 0.0,
             "absorbed_by_base_fraction": float(absorbed),
+            "signature_reliability": reliability, "resolvable": bool(resolvable),
             "expected_error_before": overall_error(raw.blocks, raw.residual),
             "expected_error_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks)),
             "fixes_regimes": fixes_regimes, "fixes_tests": fixes_tests,
@@ -319,7 +349,13 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             "error_after_by_test": {name: e["relative_rms"] for name, e in errors_after["tests"].items()},
             "shows_in": list(cand.shows_in), "_ps": ps, "_s": s,
         })
-    rows.sort(key=lambda row: -row["chi2_drop"])
+    # Bonferroni over every candidate tested; the unresolvable ones are reported, never named (their signature
+    # is seed noise, which a large residual can match by chance)
+    k = max(len(rows), 1)
+    for row in rows:
+        row["p_value_corrected"] = min(1.0, row["p_value"] * k)
+        row["significant"] = bool(row["resolvable"] and row["p_value"] * k < alpha and row["chi2_drop"] > 0)
+    rows.sort(key=lambda row: (not row["resolvable"], -row["chi2_drop"]))
     groups = ambiguity_groups(rows, ambiguity_chi2, designs_present)
     segments_after = None
     if rows and rows[0]["significant"]:
@@ -404,7 +440,12 @@ def decide(rows, groups, after_base, dof, segments_base, segments_after, alpha) 
     if worst is not None and worst["p_corrected"] < alpha:
         return {"kind": "unexplained", "regime": worst["regime"], "test": worst["test"], "effect": None, "partial_candidate": None,
                 "text": f"unexplained residual in regime {_where(worst)}: no candidate explains it"}
-    return {"kind": "none", "effect": None, "regime": None, "text": "no significant missing effect"}
+    unresolved = [row["effect"] for row in rows if not row["resolvable"]]
+    text = "no significant missing effect"
+    if unresolved:
+        text += (f"; this design cannot resolve {', '.join(unresolved)} (signatures within the model's own seed scatter: "
+                 "more model seeds and replicates, or a test in which they show, would be needed)")
+    return {"kind": "none", "effect": None, "regime": None, "text": text, "not_resolvable": unresolved}
 
 
 # --- the driver: simulations with common random numbers -----------------------------------------
@@ -598,24 +639,25 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     signature_base_log = logs(signature_base_per_seed)
 
     def change(label, per_unit: float = 1.0):
-        """(raw change of the seed-mean model, mean over seeds of the change of g) of ``label`` against the
-        base on the signature seeds, per unit."""
+        """(raw change of the seed-mean model, mean over seeds of the change of g, each seed's deviation from that
+        mean) of ``label`` against the base on the signature seeds, per unit."""
         q_mean, q_seeds = mean_preds(label, signature_seeds)
         q_log = logs(q_seeds)
         raw_change = [np.nan_to_num((q - b0) / per_unit) for q, b0 in zip(kept_only(q_mean), kept_only(signature_base))]
-        log_change = [np.nan_to_num(np.mean([q[j] - b[j] for q, b in zip(q_log, signature_base_log)], axis=0) / per_unit)
-                      for j in range(len(kept))]
-        return raw_change, log_change
+        per_seed = [[np.nan_to_num((q[j] - b[j]) / per_unit) for j in range(len(kept))] for q, b in zip(q_log, signature_base_log)]
+        log_change = [np.mean([seed[j] for seed in per_seed], axis=0) for j in range(len(kept))]
+        deviations = [[seed[j] - log_change[j] for j in range(len(kept))] for seed in per_seed]
+        return raw_change, log_change, deviations
 
     residual = [b.measured - p for b, p in zip(blocks, kept)]
     residual_log = [b.measured - np.mean([p[j] for p in base_log], axis=0) for j, b in enumerate(stats_blocks)]
     base_columns, base_columns_log = {}, {}
     for p in base_parameters:
-        base_columns[p], base_columns_log[p] = change(f"base:{p}", base_values[p] * base_step)
+        base_columns[p], base_columns_log[p], _ = change(f"base:{p}", base_values[p] * base_step)
     cands, signatures = [], {}
     for e in effects:
-        signatures[e.name], signature_log = change(f"effect:{e.name}")
-        cands.append(Candidate(e.name, signature_log, coefficient_bounds(e), tuple(e.shows_in), e.meaning))
+        signatures[e.name], signature_log, deviations = change(f"effect:{e.name}")
+        cands.append(Candidate(e.name, signature_log, coefficient_bounds(e), tuple(e.shows_in), e.meaning, deviations))
     terms = noise_terms(stats_blocks, base_log if len(seeds) >= 2 else None)
     report = linear_diagnosis(stats_blocks, residual_log, base_columns_log, cands, alpha=alpha, ambiguity_chi2=ambiguity_chi2,
                               designs_present=designs_present(list(targets)), variance_terms=terms,
@@ -661,11 +703,15 @@ def format_report(report: dict) -> str:
               f"Statistics: {report.get('statistics_units', 'the quantities themselves')}",
               f"Seeds: model {report.get('model_seeds', '?')}, signatures and base sensitivities {report.get('signature_seeds', '?')}", "",
               "Candidates, ranked by the chi2 each is expected to remove:",
-              f"  {'effect':<26}{'t^2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'strength':>11}{'error now->after':>18}  fixes"]
+              f"  {'effect':<26}{'t^2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'R':>8}{'strength':>11}{'error now->after':>18}  fixes"]
     for row in report["candidates"]:
-        lines.append(f"  {row['effect']:<26}{row['chi2_drop']:>10.1f}{row['p_value_corrected']:>11.2g}{'yes' if row['significant'] else 'no':>8}"
+        lines.append(f"  {row['effect']:<26}{row['chi2_drop']:>10.1f}{row['p_value_corrected']:>11.2g}"
+                     f"{'yes' if row['significant'] else ('no' if row['resolvable'] else 'unres.'):>8}"
+                     f"{row['signature_reliability']:>8.3g}"
                      f"{row.get('expected_strength', row['coefficient']):>11.3g}{row['expected_error_before']:>9.3f}->{row['expected_error_after']:<8.3f} "
                      f"{', '.join(row['fixes_regimes'] + row['fixes_tests']) or '-'}")
+    lines.append(f"  R: |signature|^2 over its own seed noise (~1: seed noise only); unres.: R < {MIN_SIGNATURE_RELIABILITY:g}, "
+                 "this design cannot resolve the effect")
     for group in report["ambiguity_groups"]:
         if len(group["effects"]) > 1:
             lines.append(f"  ambiguity group: {', '.join(group['effects'])}")

@@ -223,7 +223,8 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
            "named": verdict.get("effect"), "partial": verdict.get("partial_candidate"), "group": group, "regime": verdict.get("regime"),
            "verdict_text": verdict["text"],
            "top_candidates": [(c["effect"], round(c["t"], 1), bool(c["significant"])) for c in report["candidates"][:3]],
-           "error_before": report["candidates"][0]["expected_error_before"] if report["candidates"] else None}
+           "error_before": report["candidates"][0]["expected_error_before"] if report["candidates"] else None,
+           "not_resolvable": [c["effect"] for c in report["candidates"] if not c["resolvable"]]}
     if case.effect is None:
         out["correct"] = verdict["kind"] == "none"
     elif case.effect == OUTSIDE:
@@ -237,6 +238,8 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
         outcome = add_effect(scene, named, targets, executor, start=start, model_seeds=min(ADD_EFFECT_SEEDS, model_seeds))
         out["error_before"], out["error_after"] = outcome.before.error(), outcome.after.error()
         out["error_drop"] = 1.0 - out["error_after"] / out["error_before"] if out["error_before"] > 0 else 0.0
+        before_all, after_all = outcome.before.error(observables=True), outcome.after.error(observables=True)
+        out["error_drop_with_observables"] = 1.0 - after_all / before_all if before_all > 0 else 0.0
         out["fitted_strength"] = outcome.strength
     out["seconds"] = time.perf_counter() - started
     return out
@@ -283,6 +286,8 @@ def summarize(results: list[dict], right_regime: str | None = None) -> dict:
     null_cases = [r for r in results if r["hidden"] is None]
     outside_cases = [r for r in results if r["hidden"] == OUTSIDE]
     drops = [r["error_drop"] for r in effect_cases if "error_drop" in r and r["correct"]]
+    drops_all = [r["error_drop_with_observables"] for r in effect_cases if "error_drop" in r and r["correct"]]
+    resolvable = [r for r in effect_cases if r["hidden"] not in r.get("not_resolvable", [])]
     per_effect: dict[str, list] = {}
     for r in effect_cases:
         per_effect.setdefault(r["hidden"], []).append(bool(r["correct"]))
@@ -291,7 +296,10 @@ def summarize(results: list[dict], right_regime: str | None = None) -> dict:
         "top1_accuracy": float(np.mean([r["correct"] for r in effect_cases])) if effect_cases else None,
         "best_candidate_accuracy": float(np.mean([r.get("best_candidate_correct", False) for r in effect_cases])) if effect_cases else None,
         "per_effect_accuracy": {k: float(np.mean(v)) for k, v in per_effect.items()},
+        "top1_accuracy_resolvable": float(np.mean([r["correct"] for r in resolvable])) if resolvable else None,
+        "resolvable_cases": len(resolvable),
         "median_error_drop": float(np.median(drops)) if drops else None,
+        "median_error_drop_with_observables": float(np.median(drops_all)) if drops_all else None,
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
         "outside": [{"verdict": r["verdict"], "regime": r["regime"], "right_regime": right_regime,
                      "correct": r["verdict"] == "unexplained" and (right_regime is None or r["regime"] == right_regime)}
