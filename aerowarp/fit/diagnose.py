@@ -53,6 +53,7 @@ from typing import Sequence
 import numpy as np
 from scipy import stats
 
+from ..protocols.quasi_static import QUASI_STATIC_LIMIT
 from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite
 
 DEFAULT_ALPHA = 0.01
@@ -670,6 +671,14 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
         row["unit"] = e.unit
         row["declared_regimes"] = list(e.regimes)
         row["conditions"] = e.conditions
+    inertial = [records[i]["summary"].get("inertial_number_elastic", math.nan) for key, i in index.items() if key[0] == "base"]
+    report["model_inertial_number"] = float(np.nanmedian(inertial)) if np.isfinite(inertial).any() else math.nan
+    verdict = report["verdict"]
+    if verdict.get("not_resolvable") and report["model_inertial_number"] >= QUASI_STATIC_LIMIT:
+        verdict["text"] += (f"; the model's loading is not quasi-static (median inertial number "
+                            f"{report['model_inertial_number']:.2g} up to the modulus strain, >= {QUASI_STATIC_LIMIT:g}), "
+                            "which hides bond and friction effects behind the momentum of the platens: a slower "
+                            "protocol.platen_speed_m_s may resolve them")
     report["scene"] = scene.source
     report["model_seeds"] = seeds
     report["signature_seeds"] = signature_seeds
