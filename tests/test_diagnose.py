@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded_coefficient, drop_p_value, linear_diagnosis,
-                                   orthonormal_basis, overall_error, project_out, signature_reliability)
+                                   loading_note, orthonormal_basis, overall_error, project_out, signature_reliability)
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
 
@@ -254,3 +254,11 @@ def test_the_headline_error_is_a_stress_error_and_the_observables_join_it_on_req
     residuals = [0.5 * np.ones_like(X), 1.5 * np.ones_like(X), np.ones_like(X)]   # relative RMS 0.05, 0.15, 0.5
     assert overall_error(stress + [lateral], residuals) == pytest.approx(0.10)
     assert overall_error(stress + [lateral], residuals, observables=True) == pytest.approx((0.05 + 0.15 + 0.5) / 3)
+
+
+def test_a_verdict_with_unresolvable_candidates_points_at_an_inertial_loading():
+    unresolved = {"kind": "none", "not_resolvable": ["granular_hardening"]}
+    assert "not quasi-static (median inertial number 0.27" in loading_note(unresolved, 0.27)
+    assert loading_note(unresolved, 2e-4) == ""                          # quasi-static: the loading is not the reason
+    assert loading_note(unresolved, float("nan")) == ""                  # unknown
+    assert loading_note({"kind": "none", "not_resolvable": []}, 0.27) == ""

@@ -23,8 +23,6 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
                                                "rolling_resistance", "densification_stiffening", "prune_dead_ends", "close_dead_ends"}
         if "error_after" in case:
             assert case["error_after"] <= case["error_before"]
-        if case["verdict"] == "none" and case["not_resolvable"]:   # the CI model's loading is inertial (I ~ 0.25)
-            assert "not quasi-static" in case["verdict_text"]
     assert (tmp_path / "cases" / "case_00" / "dataset.toml").is_file()
     assert all(c["hidden"] is None or "best_candidate_correct" in c for c in cases)
     summary = summarize(cases)

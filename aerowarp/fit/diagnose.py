@@ -449,6 +449,16 @@ def decide(rows, groups, after_base, dof, segments_base, segments_after, alpha) 
     return {"kind": "none", "effect": None, "regime": None, "text": text, "not_resolvable": unresolved}
 
 
+def loading_note(verdict: dict, inertial_number: float) -> str:
+    """What to add to a verdict that lists unresolvable candidates when the model's median inertial number [1]
+    (up to the modulus strain) says its loading is not quasi-static; "" otherwise."""
+    if not verdict.get("not_resolvable") or not inertial_number >= QUASI_STATIC_LIMIT:
+        return ""
+    return (f"; the model's loading is not quasi-static (median inertial number {inertial_number:.2g} up to the modulus "
+            f"strain, >= {QUASI_STATIC_LIMIT:g}), which hides bond and friction effects behind the momentum of the "
+            "platens: a slower protocol.platen_speed_m_s may resolve them")
+
+
 # --- the driver: simulations with common random numbers -----------------------------------------
 
 DEFAULT_BASE_PARAMETERS = ("material.bond_stiffness_scale", "material.bond_strength_scale", "material.kn_n_per_m")
@@ -673,12 +683,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
         row["conditions"] = e.conditions
     inertial = [records[i]["summary"].get("inertial_number_elastic", math.nan) for key, i in index.items() if key[0] == "base"]
     report["model_inertial_number"] = float(np.nanmedian(inertial)) if np.isfinite(inertial).any() else math.nan
-    verdict = report["verdict"]
-    if verdict.get("not_resolvable") and report["model_inertial_number"] >= QUASI_STATIC_LIMIT:
-        verdict["text"] += (f"; the model's loading is not quasi-static (median inertial number "
-                            f"{report['model_inertial_number']:.2g} up to the modulus strain, >= {QUASI_STATIC_LIMIT:g}), "
-                            "which hides bond and friction effects behind the momentum of the platens: a slower "
-                            "protocol.platen_speed_m_s may resolve them")
+    report["verdict"]["text"] += loading_note(report["verdict"], report["model_inertial_number"])
     report["scene"] = scene.source
     report["model_seeds"] = seeds
     report["signature_seeds"] = signature_seeds
