@@ -224,6 +224,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
            "verdict_text": verdict["text"],
            "top_candidates": [(c["effect"], round(c["t"], 1), bool(c["significant"])) for c in report["candidates"][:3]],
            "error_before": report["candidates"][0]["expected_error_before"] if report["candidates"] else None,
+           "signature_reliability": {c["effect"]: c["signature_reliability"] for c in report["candidates"]},
            "not_resolvable": [c["effect"] for c in report["candidates"] if not c["resolvable"]]}
     if case.effect is None:
         out["correct"] = verdict["kind"] == "none"
@@ -285,8 +286,9 @@ def summarize(results: list[dict], right_regime: str | None = None) -> dict:
     effect_cases = [r for r in results if r["hidden"] not in (None, OUTSIDE)]
     null_cases = [r for r in results if r["hidden"] is None]
     outside_cases = [r for r in results if r["hidden"] == OUTSIDE]
-    drops = [r["error_drop"] for r in effect_cases if "error_drop" in r and r["correct"]]
-    drops_all = [r["error_drop_with_observables"] for r in effect_cases if "error_drop" in r and r["correct"]]
+    named = [r for r in effect_cases if "error_drop" in r and r["correct"]]
+    drops = [r["error_drop"] for r in named]
+    drops_all = [r["error_drop_with_observables"] for r in named]
     resolvable = [r for r in effect_cases if r["hidden"] not in r.get("not_resolvable", [])]
     per_effect: dict[str, list] = {}
     for r in effect_cases:
