@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from aerowarp.cli import main
-from aerowarp.fit.compare import align_curve, compare, condition_overrides, load_targets, run_scenes
+from aerowarp.fit.compare import Comparison, align_curve, compare, condition_overrides, load_targets, run_scenes
+from aerowarp.fit.residuals import Block
 from aerowarp.fit.selftest import DESIGN, _test_overrides
 from aerowarp.scene import parse_scene
 
@@ -131,7 +132,7 @@ def test_add_effect_cli_writes_scene_and_fit_and_never_overwrites(tmp_path):
     dataset = Path(__file__).parent.parent / "scenes/data/thesis/dataset.toml"
     out = tmp_path / "with_rate.toml"
     command = ["add-effect", str(scene_file), "rate_dependent_bonds", "--data", str(dataset), "--tests", "rate_0p35",
-               "--out", str(out), "--executor", "serial", "--no-cache", "--quiet"]
+               "--out", str(out), "--model-seeds", "1", "--executor", "serial", "--no-cache", "--quiet"]
     out.with_suffix(".json").write_text("my own notes\n")
     assert main(command) == 2 and not out.exists()
     assert out.with_suffix(".json").read_text() == "my own notes\n"
@@ -142,3 +143,18 @@ def test_add_effect_cli_writes_scene_and_fit_and_never_overwrites(tmp_path):
     assert out.read_text().startswith("# Written by 'aerowarp add-effect rate_dependent_bonds'")
     parse_scene(tomllib.loads(out.read_text()), str(out))     # a valid scene
     assert main(command) == 2     # both exist now: refused again
+
+
+def test_the_noise_level_is_the_error_the_measured_scatter_alone_gives():
+    """Four replicates scattering by +-1 Pa about a 10 Pa curve (variance of their mean: 4/3/4 = 1/3 Pa^2) and a model
+    seed mean of variance 2/3 Pa^2: a residual of the noise RMS (1 Pa) is a relative error of 0.1."""
+    x = np.linspace(0.0, 0.3, 5)
+    deviations = np.array([[1.0] * 5, [-1.0] * 5, [1.0] * 5, [-1.0] * 5])
+    block = Block("t", "stress_pa", "curve", x, x, np.full(5, 10.0), np.full(5, 3.0), 0.0, np.array(["yield"] * 5), 10.0,
+                  replicate_deviations=deviations)
+    assert block.data_variance() == pytest.approx(np.full(5, 1.0 / 3.0))
+    measured = Comparison(None, [], [block], [np.full(5, 10.0)], [], [], {}, model_variance=[np.full(5, 2.0 / 3.0)])
+    assert measured.noise_level() == pytest.approx(0.1)
+    assumed = Comparison(None, [], [block], [np.full(5, 10.0)], [], [], {})      # one model seed: sigma = 3 Pa in all
+    assert assumed.noise_level() == pytest.approx(0.3)
+

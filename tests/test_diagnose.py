@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded_coefficient, drop_p_value, linear_diagnosis,
-                                   loading_note, orthonormal_basis, overall_error, project_out, signature_reliability)
+                                   loading_note, missing_designs, orthonormal_basis, overall_error, project_out, signature_reliability,
+                                   unresolvable_advice)
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
 
@@ -262,3 +263,14 @@ def test_a_verdict_with_unresolvable_candidates_points_at_an_inertial_loading():
     assert loading_note(unresolved, 2e-4) == ""                          # quasi-static: the loading is not the reason
     assert loading_note(unresolved, float("nan")) == ""                  # unknown
     assert loading_note({"kind": "none", "not_resolvable": []}, 0.27) == ""
+
+
+def test_the_no_effect_verdict_says_which_missing_test_would_show_an_unresolvable_candidate():
+    missing = missing_designs([{"effect": "close_dead_ends", "shows_in": ["flexure", "room_temperature"]},
+                               {"effect": "granular_hardening", "shows_in": ["densification"]},
+                               {"effect": "user_effect", "shows_in": []}], designs_present=["densification", "room_temperature"])
+    assert missing == {"close_dead_ends": ["flexure"], "granular_hardening": []}
+    advice = unresolvable_advice(missing)
+    assert "close_dead_ends would show in flexure, which this dataset lacks" in advice
+    assert "granular_hardening show in tests it has" in advice
+    assert unresolvable_advice({}) == "; more model seeds and replicates would be needed"

@@ -27,4 +27,6 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
     assert all(c["hidden"] is None or "best_candidate_correct" in c for c in cases)
     summary = summarize(cases)
     assert set(summary) >= {"top1_accuracy", "top1_accuracy_resolvable", "median_error_drop",
-                            "median_error_drop_with_observables", "false_positive_rate", "outside"}
+                            "median_error_drop_with_observables", "within_noise_after_add_effect", "false_positive_rate",
+                            "outside"}
+    assert all(c["noise_level"] > 0 for c in cases if "error_after" in c)

@@ -17,7 +17,9 @@ def register(subparsers) -> None:
     parser.add_argument("effect", help="effect name (see docs/effects.md or 'aerowarp diagnose')")
     parser.add_argument("--retune", default="", metavar="PATH,PATH", help="base parameters to re-tune after the fit, e.g. material.kn_n_per_m")
     parser.add_argument("--start", type=float, default=None, help="first guess of the strength (e.g. the diagnosis's expected strength)")
-    parser.add_argument("--model-seeds", type=int, default=1, metavar="K", help="the model is the mean over K structure seeds (default 1)")
+    parser.add_argument("--model-seeds", type=int, default=4, metavar="K",
+                        help="the model is the mean over K structure seeds (default 4, as in diagnose: the error before "
+                             "and after is then that of the model the diagnosis judged; 1 is 4x faster and noisier)")
     parser.set_defaults(func=run)
 
 

@@ -10,9 +10,10 @@ from .fit_common import add_common_arguments, executor_from_args, load_inputs
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "diagnose", help="name the missing physical effect, ranked by the error each candidate would remove",
-        description="Compare SCENE with DATASET, compute each candidate effect's signature on the model's own structure "
-                    "seed, project out what re-tuning the base parameters could absorb, and test the expected error "
-                    "drop against the measurement noise. Writes diagnosis.json and diagnosis.txt.")
+        description="Compare SCENE with DATASET (the model on K structure seeds), compute each candidate effect's "
+                    "signature (effect on and off on K further seeds), project out what re-tuning the base parameters "
+                    "could absorb, and test the expected error drop against the measured noise. Writes diagnosis.json "
+                    "and diagnosis.txt.")
     add_common_arguments(parser, "output folder: diagnosis.json and diagnosis.txt")
     parser.add_argument("--candidates", default=None, metavar="NAME,NAME", help="candidate effects (default: every registered effect)")
     parser.add_argument("--base", default=None, metavar="PATH,PATH",

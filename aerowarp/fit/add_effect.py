@@ -42,6 +42,7 @@ class AddEffectOutcome:
         return {"effect": self.effect, "strength_parameter": self.strength_parameter, "strength": self.strength,
                 "base_changes": self.base_changes, "error_before": self.before.error(), "error_after": self.after.error(),
                 "error_all_before": self.before.error(observables=True), "error_all_after": self.after.error(observables=True),
+                "noise_level": self.after.noise_level(), "noise_level_all": self.after.noise_level(observables=True),
                 "by_test": {k: {"before": before["tests"][k]["relative_rms"], "after": after["tests"].get(k, {}).get("relative_rms")}
                             for k in before["tests"]},
                 "by_regime": {k: {"before": before["regimes"][k]["relative_rms"], "after": after["regimes"].get(k, {}).get("relative_rms")}
@@ -61,11 +62,12 @@ class AddEffectOutcome:
                 lines.append(f"  {title} {name}: error fell from {e['before']:.3f} to {after:.3f}" if after is not None and after <= e["before"]
                              else f"  {title} {name}: error rose from {e['before']:.3f} to {after if after is not None else float('nan'):.3f}")
         verb = "fell" if s["error_after"] <= s["error_before"] else "rose"
-        lines.append(f"error {verb} from {s['error_before']:.3f} to {s['error_after']:.3f} (mean relative RMS over tests)")
+        lines.append(f"error {verb} from {s['error_before']:.3f} to {s['error_after']:.3f} (mean relative RMS over tests; "
+                     f"noise level {s['noise_level']:.3f}, the error the measured scatter alone gives on average)")
         if s["by_observable"]:
             verb = "fell" if s["error_all_after"] <= s["error_all_before"] else "rose"
             lines.append(f"error {verb} from {s['error_all_before']:.3f} to {s['error_all_after']:.3f} "
-                         "(mean relative RMS over tests and observables)")
+                         f"(mean relative RMS over tests and observables; noise level {s['noise_level_all']:.3f})")
         return "\n".join(lines)
 
 

@@ -211,6 +211,8 @@ class Comparison:
     records: list[dict]
     missing: list[str]
     skipped: dict
+    model_variance: list[np.ndarray] | None = None
+    """Per block, the variance [unit^2] of the model's seed mean (its seeds' scatter / K); None with one seed."""
 
     @property
     def residuals(self) -> list[np.ndarray]:
@@ -223,6 +225,19 @@ class Comparison:
         """Headline error [1]: mean over tests of the relative RMS error; with ``observables``, over the tests
         and every observable curve."""
         return overall_error(self.blocks, self.residuals, observables)
+
+    def noise_level(self, observables: bool = False) -> float:
+        """The headline error [1] the measured scatter alone gives on average (:meth:`error` of a residual whose RMS is
+        the noise): data variance plus the model's seed-mean variance, or, with one model seed, the blocks' own
+        assumption that the model scatters like one more specimen. An error at or below it is within the noise; with
+        the heavy-tailed scatter of small specimens a typical pure-noise error is below it."""
+        noise_rms = []
+        for k, block in enumerate(self.blocks):
+            data = block.data_variance()
+            model = (self.model_variance[k] if self.model_variance is not None
+                     else np.maximum(np.asarray(block.sigma, float) ** 2 - data, 0.0))
+            noise_rms.append(np.sqrt(data + model))
+        return overall_error(self.blocks, noise_rms, observables)
 
     def features(self) -> list[dict]:
         rows = []
@@ -289,9 +304,15 @@ def compare(scene: Scene, targets: Sequence[Target], executor: Executor | None =
     records = run_scenes(scenes, executor, desc="compare", labels=[f"{t.test_id} seed {seed}" for seed in seeds for t in sims])
     per_seed = [predictions(sims, records[j * len(sims):(j + 1) * len(sims)]) for j in range(len(seeds))]
     mean = [np.mean([p[b] for p in per_seed], axis=0) for b in range(len(per_seed[0]))]
-    blocks = [b for t in sims for b in t.blocks]
-    blocks, predicted, missing = comparable(blocks, mean)
-    return Comparison(scene, list(targets), blocks, predicted, records[:len(sims)], missing, skipped_tests(list(targets)))
+    every_block = [b for t in sims for b in t.blocks]
+    blocks, predicted, missing = comparable(every_block, mean)
+    model_variance = None
+    if len(seeds) > 1:
+        kept = {id(b) for b in blocks}
+        model_variance = [np.var([p[k] for p in per_seed], axis=0, ddof=1) / len(seeds)
+                          for k, b in enumerate(every_block) if id(b) in kept]
+    return Comparison(scene, list(targets), blocks, predicted, records[:len(sims)], missing, skipped_tests(list(targets)),
+                      model_variance)
 
 
 # --- output ---------------------------------------------------------------------------------------

@@ -40,7 +40,8 @@ Method (linear, with common random numbers):
 7. verdict: the best candidate when it is significant and no segment stays significant after it is
    added; "unexplained residual in regime X" when a segment (X its regime) stays significant after the
    best candidate, or is significant after the base re-tune while no candidate is; else "no significant
-   missing effect" (naming the candidates the design cannot resolve). The family-wise false-positive rate is at
+   missing effect", naming the candidates the design cannot resolve and, from their ``shows_in``, the tests
+   the dataset lacks in which they would show (:func:`unresolvable_advice`). The family-wise false-positive rate is at
    most 2 alpha (candidates, then segments).
 """
 
@@ -365,7 +366,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     for row in rows:
         row.pop("_ps")
         row.pop("_s")
-    verdict = decide(rows, groups, after_base, dof, segments_base, segments_after, alpha)
+    verdict = decide(rows, groups, segments_base, segments_after, alpha, designs_present)
     return {
         "points": n_points, "base_parameters": base_names, "base_rank": rank,
         "chi2": total_chi2, "chi2_after_base_retune": after_base, "dof_after_base_retune": dof,
@@ -421,8 +422,8 @@ def _where(segment: dict) -> str:
     return f"{segment['regime']} ({segment['test']}, {segment['shape']}, t = {segment['t']:.1f})"
 
 
-def decide(rows, groups, after_base, dof, segments_base, segments_after, alpha) -> dict:
-    """The verdict (see the module docstring, step 6)."""
+def decide(rows, groups, segments_base, segments_after, alpha, designs_present: Sequence[str] = ()) -> dict:
+    """The verdict (see the module docstring, step 7)."""
     best = rows[0] if rows else None
     if best is not None and best["significant"]:
         left = segments_after[0] if segments_after else None
@@ -441,12 +442,32 @@ def decide(rows, groups, after_base, dof, segments_base, segments_after, alpha) 
     if worst is not None and worst["p_corrected"] < alpha:
         return {"kind": "unexplained", "regime": worst["regime"], "test": worst["test"], "effect": None, "partial_candidate": None,
                 "text": f"unexplained residual in regime {_where(worst)}: no candidate explains it"}
-    unresolved = [row["effect"] for row in rows if not row["resolvable"]]
+    unresolved = [row for row in rows if not row["resolvable"]]
+    missing = missing_designs(unresolved, designs_present)
     text = "no significant missing effect"
     if unresolved:
-        text += (f"; this design cannot resolve {', '.join(unresolved)} (signatures within the model's own seed scatter: "
-                 "more model seeds and replicates, or a test in which they show, would be needed)")
-    return {"kind": "none", "effect": None, "regime": None, "text": text, "not_resolvable": unresolved}
+        text += (f"; this design cannot resolve {', '.join(row['effect'] for row in unresolved)} (signatures within the "
+                 f"model's own seed scatter){unresolvable_advice(missing)}")
+    return {"kind": "none", "effect": None, "regime": None, "text": text,
+            "not_resolvable": [row["effect"] for row in unresolved], "missing_designs": missing}
+
+
+def missing_designs(rows: Sequence[dict], designs_present: Sequence[str]) -> dict[str, list[str]]:
+    """{candidate: the test designs it shows in (its ``shows_in``) that the dataset lacks} for the ``rows`` that
+    declare any."""
+    return {row["effect"]: [d for d in row["shows_in"] if d not in designs_present] for row in rows if row["shows_in"]}
+
+
+def unresolvable_advice(missing: dict[str, list[str]]) -> str:
+    """The verdict's advice on the candidates it cannot resolve (``missing``: :func:`missing_designs`): the tests
+    (keys of aerowarp.effects.TEST_DESIGNS) they would show in that the dataset lacks, or, where it has them
+    all, that only more specimens or a model whose stress they move would help."""
+    parts = [f"{name} would show in {' or '.join(designs)}, which this dataset lacks" for name, designs in missing.items() if designs]
+    covered = [name for name, designs in missing.items() if not designs]
+    if covered:
+        parts.append(f"{', '.join(covered)} show in tests it has: more model seeds and replicates, or a model whose "
+                     "stress they move, would be needed")
+    return "; " + "; ".join(parts or ["more model seeds and replicates would be needed"])
 
 
 def loading_note(verdict: dict, inertial_number: float) -> str:

@@ -51,6 +51,15 @@ class Block:
     def n(self) -> int:
         return int(self.measured.size)
 
+    def data_variance(self) -> np.ndarray:
+        """Variance [unit^2] of the measured value per point: the replicates' scatter / n, or ``data_sigma``^2;
+        ``sigma``^2 when neither is known."""
+        deviations = self.replicate_deviations
+        if deviations is not None and len(deviations) > 1:
+            count = len(deviations)
+            return np.sum(np.asarray(deviations, float) ** 2, axis=0) / ((count - 1) * count)
+        return np.asarray(self.data_sigma if self.data_sigma is not None else self.sigma, float) ** 2
+
     def covariance(self) -> np.ndarray:
         """Sigma = D C D: C_ij = (1 - f) exp(-|x_i - x_j| / l) + f, f the level-shift share (identity when l = 0)."""
         sigma = np.asarray(self.sigma, float)

@@ -155,8 +155,6 @@ OBSERVED = ("lateral_strain", "broken_bond_fraction")
 the lateral strain and the acoustic-emission proxy of broken bonds; () for stress-only data."""
 MODEL_SEEDS = 8
 """Structure seeds of the model in the diagnosis (their scatter is part of the noise)."""
-ADD_EFFECT_SEEDS = 4
-"""Structure seeds of the model while add-effect fits the strength (fewer, to keep the benchmark in minutes)."""
 
 
 def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = REPLICATES, noise_rel: float = 0.02,
@@ -236,11 +234,12 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
     if add and verdict["kind"] == "effect":
         named = verdict["effect"]
         start = next(c["expected_strength"] for c in report["candidates"] if c["effect"] == named)
-        outcome = add_effect(scene, named, targets, executor, start=start, model_seeds=min(ADD_EFFECT_SEEDS, model_seeds))
+        outcome = add_effect(scene, named, targets, executor, start=start, model_seeds=model_seeds)
         out["error_before"], out["error_after"] = outcome.before.error(), outcome.after.error()
         out["error_drop"] = 1.0 - out["error_after"] / out["error_before"] if out["error_before"] > 0 else 0.0
         before_all, after_all = outcome.before.error(observables=True), outcome.after.error(observables=True)
         out["error_drop_with_observables"] = 1.0 - after_all / before_all if before_all > 0 else 0.0
+        out["noise_level"] = outcome.after.noise_level()
         out["fitted_strength"] = outcome.strength
     out["seconds"] = time.perf_counter() - started
     return out
@@ -248,9 +247,8 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
 
 def outside_regime(scene, executor, folder: Path, observed: tuple[str, ...] = OBSERVED) -> str | None:
     """The regime where the outside effect's signature, base parameters projected out, is largest (the 'right' regime)."""
-    from .compare import load_targets
-    from .diagnose import DEFAULT_BASE_PARAMETERS, DEFAULT_BASE_STEP, _get_path, orthonormal_basis, project_out
-    from .compare import predictions, run_scenes, scenes_for_targets
+    from .compare import load_targets, predictions, run_scenes, scenes_for_targets
+    from .diagnose import DEFAULT_BASE_PARAMETERS, DEFAULT_BASE_STEP, _get_path
     from .residuals import Whitener
     case = Case(-1, None, 0.0, data_seed=999)
     targets = load_targets(write_dataset(folder / "outside_reference", case, scene, executor, observed=observed))
@@ -263,16 +261,11 @@ def outside_regime(scene, executor, folder: Path, observed: tuple[str, ...] = OB
         preds.append(predictions(sims, records))
     blocks = [b for t in sims for b in t.blocks]
     whiten = Whitener(blocks)
-    base = whiten.matrix([[q - b for q, b in zip(p, preds[0])] for p in preds[1:-1]])
-    signature_raw = [q - b for q, b in zip(preds[-1], preds[0])]
-    projected = project_out(orthonormal_basis(base), whiten(signature_raw))
-    # back to raw units block by block, then the regime with the largest sum of (s/sigma)^2
-    basis = orthonormal_basis(base)
-    removed = [s for s in signature_raw]
-    delta = np.linalg.lstsq(base, whiten(signature_raw) - projected, rcond=None)[0] if basis.shape[1] else np.zeros(0)
-    cols = [[q - b for q, b in zip(p, preds[0])] for p in preds[1:-1]]
-    for j, d in enumerate(delta):
-        removed = [r - d * c for r, c in zip(removed, cols[j])]
+    columns = [[q - b for q, b in zip(p, preds[0])] for p in preds[1:-1]]
+    signature = [q - b for q, b in zip(preds[-1], preds[0])]
+    # what the base re-tune absorbs (least squares in the whitened space), removed in raw units block by block
+    delta = np.linalg.lstsq(whiten.matrix(columns), whiten(signature), rcond=None)[0]
+    removed = [s - sum(d * column[k] for d, column in zip(delta, columns)) for k, s in enumerate(signature)]
     totals: dict[str, float] = {}
     for block, r in zip(blocks, removed):
         for label in np.unique(block.labels):
@@ -302,6 +295,7 @@ def summarize(results: list[dict], right_regime: str | None = None) -> dict:
         "resolvable_cases": len(resolvable),
         "median_error_drop": float(np.median(drops)) if drops else None,
         "median_error_drop_with_observables": float(np.median(drops_all)) if drops_all else None,
+        "within_noise_after_add_effect": float(np.mean([r["error_after"] <= r["noise_level"] for r in named])) if named else None,
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
         "outside": [{"verdict": r["verdict"], "regime": r["regime"], "right_regime": right_regime,
                      "correct": r["verdict"] == "unexplained" and (right_regime is None or r["regime"] == right_regime)}
