@@ -5,7 +5,7 @@ import pytest
 
 from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded_coefficient, drop_p_value, linear_diagnosis,
                                    loading_note, missing_designs, orthonormal_basis, overall_error, project_out, signature_reliability,
-                                   unresolvable_advice)
+                                   sizing_note, unresolvable_advice)
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
 
@@ -274,3 +274,13 @@ def test_the_no_effect_verdict_says_which_missing_test_would_show_an_unresolvabl
     assert "close_dead_ends would show in flexure, which this dataset lacks" in advice
     assert "granular_hardening show in tests it has" in advice
     assert unresolvable_advice({}) == "; more model seeds and replicates would be needed"
+
+
+def test_a_verdict_whose_effect_the_first_order_model_cannot_size_says_so():
+    row = {"effect": "cryogenic_bonds", "coefficient": 8.4, "expected_error_before": 0.76, "expected_error_after": 1.26}
+    note = sizing_note({"kind": "unexplained", "partial_candidate": "cryogenic_bonds"}, [row])
+    assert "8.4 probe strengths" in note and "calibrate the base parameters first" in note
+    sized = dict(row, coefficient=1.5, expected_error_after=0.3)
+    assert sizing_note({"kind": "effect", "effect": "cryogenic_bonds"}, [sized]) == ""
+    assert "0.76 -> 1.3" in sizing_note({"kind": "effect", "effect": "cryogenic_bonds"}, [dict(sized, expected_error_after=1.3)])
+    assert sizing_note({"kind": "none"}, [row]) == ""

@@ -41,8 +41,10 @@ Method (linear, with common random numbers):
    added; "unexplained residual in regime X" when a segment (X its regime) stays significant after the
    best candidate, or is significant after the base re-tune while no candidate is; else "no significant
    missing effect", naming the candidates the design cannot resolve and, from their ``shows_in``, the tests
-   the dataset lacks in which they would show (:func:`unresolvable_advice`). The family-wise false-positive rate is at
-   most 2 alpha (candidates, then segments).
+   the dataset lacks in which they would show (:func:`unresolvable_advice`). A named candidate whose size the
+   first-order model cannot predict (beyond ``FIRST_ORDER_REACH`` probe strengths, or a predicted error that
+   rises) is flagged (:func:`sizing_note`). The family-wise false-positive rate is at most 2 alpha (candidates,
+   then segments).
 """
 
 from __future__ import annotations
@@ -367,6 +369,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         row.pop("_ps")
         row.pop("_s")
     verdict = decide(rows, groups, segments_base, segments_after, alpha, designs_present)
+    verdict["text"] += sizing_note(verdict, rows)
     return {
         "points": n_points, "base_parameters": base_names, "base_rank": rank,
         "chi2": total_chi2, "chi2_after_base_retune": after_base, "dof_after_base_retune": dof,
@@ -468,6 +471,25 @@ def unresolvable_advice(missing: dict[str, list[str]]) -> str:
         parts.append(f"{', '.join(covered)} show in tests it has: more model seeds and replicates, or a model whose "
                      "stress they move, would be needed")
     return "; " + "; ".join(parts or ["more model seeds and replicates would be needed"])
+
+
+FIRST_ORDER_REACH = 4.0
+"""Largest coefficient [probe strengths] the first-order prediction is trusted at (add-effect's scan reaches 4x)."""
+
+
+def sizing_note(verdict: dict, rows: Sequence[dict]) -> str:
+    """What to add to a verdict whose named (or partial) candidate the first-order model cannot size: its
+    coefficient beyond :data:`FIRST_ORDER_REACH` probe strengths, or a predicted error that rises; "" otherwise."""
+    name = verdict.get("effect") or verdict.get("partial_candidate")
+    row = next((r for r in rows if r["effect"] == name), None)
+    if row is None:
+        return ""
+    rises = row["expected_error_after"] > row["expected_error_before"]
+    if abs(row["coefficient"]) <= FIRST_ORDER_REACH and not rises:
+        return ""
+    return (f"; its size is beyond the first-order prediction ({row['coefficient']:.2g} probe strengths, expected error "
+            f"{row['expected_error_before']:.3g} -> {row['expected_error_after']:.3g}): the model is far from the data, "
+            f"calibrate the base parameters first (aerowarp calibrate), then fit {name} with add-effect")
 
 
 def loading_note(verdict: dict, inertial_number: float) -> str:
