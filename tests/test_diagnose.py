@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 
 from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded_coefficient, drop_p_value, linear_diagnosis,
-                                   loading_note, missing_designs, orthonormal_basis, overall_error, project_out, signature_reliability,
-                                   sizing_note, unresolvable_advice)
+                                   orthonormal_basis, project_out, signature_reliability)
+from aerowarp.fit.error_measures import overall_error
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
+from aerowarp.fit.verdict import loading_note, missing_designs, sizing_note, unresolvable_advice
 
 X = np.linspace(0.0, 0.8, 120)
 LABELS = np.where(X < 0.04, "elastic", np.where(X < 0.6, "plateau", "densification"))

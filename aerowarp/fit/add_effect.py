@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import InputError
 from .compare import Comparison, compare
-from .diagnose import DEFAULT_BASE_STEP, _get_path, regime_errors
+from .diagnose import DEFAULT_BASE_STEP, _get_path
 from .residuals import Whitener
 
 SCAN_MULTIPLES = (0.25, 0.5, 1.0, 2.0, 4.0)
@@ -172,4 +172,4 @@ def write_scene(path, scene, header: str = "", overwrite: bool = False) -> None:
         tmp.write_text(header + tomli_w.dumps(dict(scene.raw)))
 
 
-__all__ = ["AddEffectOutcome", "add_effect", "chi2", "regime_errors", "write_scene"]
+__all__ = ["AddEffectOutcome", "add_effect", "chi2", "write_scene"]

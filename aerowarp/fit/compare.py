@@ -28,7 +28,7 @@ from ..jsonable import dumps, jsonable
 from ..lab import compression
 from ..scene import Scene, parse_scene, section_types
 from .cache import run_key
-from .diagnose import overall_error, regime_errors
+from .error_measures import overall_error, regime_errors
 from .executor import Executor, Job
 from .residuals import Block
 from .targets import NoiseModel, Target, build_targets, simulated_targets, skipped_tests

@@ -41,9 +41,9 @@ Method (linear, with common random numbers):
    added; "unexplained residual in regime X" when a segment (X its regime) stays significant after the
    best candidate, or is significant after the base re-tune while no candidate is; else "no significant
    missing effect", naming the candidates the design cannot resolve and, from their ``shows_in``, the tests
-   the dataset lacks in which they would show (:func:`unresolvable_advice`). A named candidate whose size the
+   the dataset lacks in which they would show (:func:`aerowarp.fit.verdict.unresolvable_advice`). A named candidate whose size the
    first-order model cannot predict (beyond ``FIRST_ORDER_REACH`` probe strengths, or a predicted error that
-   rises) is flagged (:func:`sizing_note`). The family-wise false-positive rate is at most 2 alpha (candidates,
+   rises) is flagged (:func:`aerowarp.fit.verdict.sizing_note`). The family-wise false-positive rate is at most 2 alpha (candidates,
    then segments).
 """
 
@@ -56,8 +56,9 @@ from typing import Sequence
 import numpy as np
 from scipy import stats
 
-from ..protocols.quasi_static import QUASI_STATIC_LIMIT
+from .error_measures import overall_error, regime_errors
 from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite
+from .verdict import ambiguity_groups, decide, loading_note, sizing_note
 
 DEFAULT_ALPHA = 0.01
 DEFAULT_AMBIGUITY_CHI2 = 4.0
@@ -130,64 +131,6 @@ def drop_p_value(drop: float, bounds: tuple[float, float]) -> float:
         return 1.0
     p = float(stats.chi2.sf(drop, 1))
     return 0.5 * p if one_sided else p
-
-
-def is_observable_curve(block: Block) -> bool:
-    """A curve of an observable beside the stress (lateral strain, broken-bond fraction)."""
-    return block.kind == "curve" and block.quantity != "stress_pa"
-
-
-def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> dict:
-    """Per test and per regime: relative RMS error [1] (RMS residual / block scale), chi^2 per point and
-    excess chi^2 (sum of (r/sigma)^2 - 1), from the unwhitened residuals, over the stress curves and the
-    features; the observable curves get the same measures per quantity ("observables") instead, so the
-    headline error stays a stress error and is comparable with or without them."""
-    by_test: dict = {}
-    by_regime: dict = {}
-    by_observable: dict = {}
-
-    def add(entry: dict, rel: np.ndarray, normalized: np.ndarray, test_id: str | None = None) -> None:
-        entry["sum_rel2"] += float(np.sum(rel ** 2))
-        entry["n"] += int(rel.size)
-        entry["chi2"] += float(np.sum(normalized ** 2))
-        if test_id is not None:
-            entry.setdefault("tests", set()).add(test_id)
-
-    def empty() -> dict:
-        return {"sum_rel2": 0.0, "n": 0, "chi2": 0.0}
-
-    for block, r in zip(blocks, residuals):
-        r = np.asarray(r, float)
-        normalized = r / block.sigma
-        rel = r / block.scale if block.scale > 0 else r
-        if is_observable_curve(block):
-            add(by_observable.setdefault(block.quantity, empty()), rel, normalized, block.test_id)
-            continue
-        add(by_test.setdefault(block.test_id, empty()), rel, normalized)
-        for label in np.unique(block.labels):
-            mask = block.labels == label
-            add(by_regime.setdefault(str(label), empty()), rel[mask], normalized[mask], block.test_id)
-
-    def finish(entry):
-        n = max(entry["n"], 1)
-        out = {"relative_rms": math.sqrt(entry["sum_rel2"] / n), "chi2_per_point": entry["chi2"] / n,
-               "excess_chi2": entry["chi2"] - entry["n"], "points": entry["n"]}
-        if "tests" in entry:
-            out["tests"] = sorted(entry["tests"])
-        return out
-
-    return {"tests": {k: finish(v) for k, v in by_test.items()}, "regimes": {k: finish(v) for k, v in by_regime.items()},
-            "observables": {k: finish(v) for k, v in by_observable.items()}}
-
-
-def overall_error(blocks: Sequence[Block], residuals: Sequence[np.ndarray], observables: bool = False) -> float:
-    """The headline error [1]: the mean over tests of each test's relative RMS error (stress curves and features);
-    with ``observables``, the mean over those and each observable curve's (lateral strain, broken bonds, ...)."""
-    errors = regime_errors(blocks, residuals)
-    values = [e["relative_rms"] for e in errors["tests"].values()]
-    if observables:
-        values += [e["relative_rms"] for e in errors["observables"].values()]
-    return float(np.mean(values)) if values else 0.0
 
 
 def _split(vector: np.ndarray, blocks: Sequence[Block]) -> list[np.ndarray]:
@@ -382,124 +325,6 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         "candidates": rows, "ambiguity_groups": groups, "verdict": verdict,
         "settings": {"alpha": alpha, "ambiguity_chi2": ambiguity_chi2, "explained_fraction": explained_fraction},
     }
-
-
-def ambiguity_groups(rows: list[dict], ambiguity_chi2: float, designs_present: Sequence[str] = ()) -> list[dict]:
-    """Groups of significant candidates whose chi^2 drops lie within ``ambiguity_chi2`` of the group's best
-    and whose projected signatures point the same way (|cos| > 0.5), with the extra test separating each pair."""
-    groups, used = [], set()
-    significant = [row for row in rows if row["significant"]]
-    for lead in significant:
-        if lead["effect"] in used:
-            continue
-        members = [lead]
-        for other in significant:
-            if other is lead or other["effect"] in used:
-                continue
-            cos = _cosine(lead["_ps"], other["_ps"])
-            if lead["chi2_drop"] - other["chi2_drop"] < ambiguity_chi2 and abs(cos) > 0.5:
-                members.append(other)
-        used.update(m["effect"] for m in members)
-        separations = []
-        for other in members[1:]:
-            separations.append({"effects": [lead["effect"], other["effect"]],
-                                "cosine": _cosine(lead["_ps"], other["_ps"]),
-                                "separating_tests": separating_tests(lead["shows_in"], other["shows_in"], designs_present)})
-        groups.append({"effects": [m["effect"] for m in members], "separations": separations})
-    return groups
-
-
-def separating_tests(shows_a: Sequence[str], shows_b: Sequence[str], designs_present: Sequence[str] = ()) -> list[str]:
-    """Test designs in which exactly one of two effects shows, those the dataset lacks first."""
-    from ..effects.base import TEST_DESIGNS
-    differ = sorted(set(shows_a) ^ set(shows_b), key=lambda d: (d in designs_present, d))
-    return [f"{d}: {TEST_DESIGNS.get(d, d)}" for d in differ] or ["no declared test design separates them: measure an observable beyond stress"]
-
-
-def _cosine(a: np.ndarray, b: np.ndarray) -> float:
-    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
-    return float(a @ b / (na * nb)) if na > 0 and nb > 0 else 0.0
-
-
-def _where(segment: dict) -> str:
-    return f"{segment['regime']} ({segment['test']}, {segment['shape']}, t = {segment['t']:.1f})"
-
-
-def decide(rows, groups, segments_base, segments_after, alpha, designs_present: Sequence[str] = ()) -> dict:
-    """The verdict (see the module docstring, step 7)."""
-    best = rows[0] if rows else None
-    if best is not None and best["significant"]:
-        left = segments_after[0] if segments_after else None
-        group = next((g["effects"] for g in groups if best["effect"] in g["effects"]), [best["effect"]])
-        if left is not None and left["p_corrected"] < alpha:
-            return {"kind": "unexplained", "regime": left["regime"], "test": left["test"], "effect": None,
-                    "partial_candidate": best["effect"], "ambiguity_group": group, "p_residual_after": left["p_corrected"],
-                    "text": f"unexplained residual in regime {_where(left)}: it stays significant after the best candidate, "
-                            f"{best['effect']}, is added"}
-        text = f"missing effect: {best['effect']}"
-        if len(group) > 1:
-            text += f" (ambiguous with {', '.join(e for e in group if e != best['effect'])}: see the separating tests)"
-        return {"kind": "effect", "effect": best["effect"], "regime": None, "ambiguity_group": group, "text": text,
-                "p_residual_after": left["p_corrected"] if left else 1.0}
-    worst = segments_base[0] if segments_base else None
-    if worst is not None and worst["p_corrected"] < alpha:
-        return {"kind": "unexplained", "regime": worst["regime"], "test": worst["test"], "effect": None, "partial_candidate": None,
-                "text": f"unexplained residual in regime {_where(worst)}: no candidate explains it"}
-    unresolved = [row for row in rows if not row["resolvable"]]
-    missing = missing_designs(unresolved, designs_present)
-    text = "no significant missing effect"
-    if unresolved:
-        text += (f"; this design cannot resolve {', '.join(row['effect'] for row in unresolved)} (signatures within the "
-                 f"model's own seed scatter){unresolvable_advice(missing)}")
-    return {"kind": "none", "effect": None, "regime": None, "text": text,
-            "not_resolvable": [row["effect"] for row in unresolved], "missing_designs": missing}
-
-
-def missing_designs(rows: Sequence[dict], designs_present: Sequence[str]) -> dict[str, list[str]]:
-    """{candidate: the test designs it shows in (its ``shows_in``) that the dataset lacks} for the ``rows`` that
-    declare any."""
-    return {row["effect"]: [d for d in row["shows_in"] if d not in designs_present] for row in rows if row["shows_in"]}
-
-
-def unresolvable_advice(missing: dict[str, list[str]]) -> str:
-    """The verdict's advice on the candidates it cannot resolve (``missing``: :func:`missing_designs`): the tests
-    (keys of aerowarp.effects.TEST_DESIGNS) they would show in that the dataset lacks, or, where it has them
-    all, that only more specimens or a model whose stress they move would help."""
-    parts = [f"{name} would show in {' or '.join(designs)}, which this dataset lacks" for name, designs in missing.items() if designs]
-    covered = [name for name, designs in missing.items() if not designs]
-    if covered:
-        parts.append(f"{', '.join(covered)} show in tests it has: more model seeds and replicates, or a model whose "
-                     "stress they move, would be needed")
-    return "; " + "; ".join(parts or ["more model seeds and replicates would be needed"])
-
-
-FIRST_ORDER_REACH = 4.0
-"""Largest coefficient [probe strengths] the first-order prediction is trusted at (add-effect's scan reaches 4x)."""
-
-
-def sizing_note(verdict: dict, rows: Sequence[dict]) -> str:
-    """What to add to a verdict whose named (or partial) candidate the first-order model cannot size: its
-    coefficient beyond :data:`FIRST_ORDER_REACH` probe strengths, or a predicted error that rises; "" otherwise."""
-    name = verdict.get("effect") or verdict.get("partial_candidate")
-    row = next((r for r in rows if r["effect"] == name), None)
-    if row is None:
-        return ""
-    rises = row["expected_error_after"] > row["expected_error_before"]
-    if abs(row["coefficient"]) <= FIRST_ORDER_REACH and not rises:
-        return ""
-    return (f"; its size is beyond the first-order prediction ({row['coefficient']:.2g} probe strengths, expected error "
-            f"{row['expected_error_before']:.3g} -> {row['expected_error_after']:.3g}): the model is far from the data, "
-            f"calibrate the base parameters first (aerowarp calibrate), then fit {name} with add-effect")
-
-
-def loading_note(verdict: dict, inertial_number: float) -> str:
-    """What to add to a verdict that lists unresolvable candidates when the model's median inertial number [1]
-    (up to the modulus strain) says its loading is not quasi-static; "" otherwise."""
-    if not verdict.get("not_resolvable") or not inertial_number >= QUASI_STATIC_LIMIT:
-        return ""
-    return (f"; the model's loading is not quasi-static (median inertial number {inertial_number:.2g} up to the modulus "
-            f"strain, >= {QUASI_STATIC_LIMIT:g}), which hides bond and friction effects behind the momentum of the "
-            "platens: a slower protocol.platen_speed_m_s may resolve them")
 
 
 # --- the driver: simulations with common random numbers -----------------------------------------

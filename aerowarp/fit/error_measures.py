@@ -1,0 +1,68 @@
+"""The error tables of compare, diagnose and add-effect: relative RMS error and chi^2 per test, regime and observable."""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from .residuals import Block
+
+
+def is_observable_curve(block: Block) -> bool:
+    """A curve of an observable beside the stress (lateral strain, broken-bond fraction)."""
+    return block.kind == "curve" and block.quantity != "stress_pa"
+
+
+def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> dict:
+    """Per test and per regime: relative RMS error [1] (RMS residual / block scale), chi^2 per point and
+    excess chi^2 (sum of (r/sigma)^2 - 1), from the unwhitened residuals, over the stress curves and the
+    features; the observable curves get the same measures per quantity ("observables") instead, so the
+    headline error stays a stress error and is comparable with or without them."""
+    by_test: dict = {}
+    by_regime: dict = {}
+    by_observable: dict = {}
+
+    def add(entry: dict, rel: np.ndarray, normalized: np.ndarray, test_id: str | None = None) -> None:
+        entry["sum_rel2"] += float(np.sum(rel ** 2))
+        entry["n"] += int(rel.size)
+        entry["chi2"] += float(np.sum(normalized ** 2))
+        if test_id is not None:
+            entry.setdefault("tests", set()).add(test_id)
+
+    def empty() -> dict:
+        return {"sum_rel2": 0.0, "n": 0, "chi2": 0.0}
+
+    for block, r in zip(blocks, residuals):
+        r = np.asarray(r, float)
+        normalized = r / block.sigma
+        rel = r / block.scale if block.scale > 0 else r
+        if is_observable_curve(block):
+            add(by_observable.setdefault(block.quantity, empty()), rel, normalized, block.test_id)
+            continue
+        add(by_test.setdefault(block.test_id, empty()), rel, normalized)
+        for label in np.unique(block.labels):
+            mask = block.labels == label
+            add(by_regime.setdefault(str(label), empty()), rel[mask], normalized[mask], block.test_id)
+
+    def finish(entry):
+        n = max(entry["n"], 1)
+        out = {"relative_rms": math.sqrt(entry["sum_rel2"] / n), "chi2_per_point": entry["chi2"] / n,
+               "excess_chi2": entry["chi2"] - entry["n"], "points": entry["n"]}
+        if "tests" in entry:
+            out["tests"] = sorted(entry["tests"])
+        return out
+
+    return {"tests": {k: finish(v) for k, v in by_test.items()}, "regimes": {k: finish(v) for k, v in by_regime.items()},
+            "observables": {k: finish(v) for k, v in by_observable.items()}}
+
+
+def overall_error(blocks: Sequence[Block], residuals: Sequence[np.ndarray], observables: bool = False) -> float:
+    """The headline error [1]: the mean over tests of each test's relative RMS error (stress curves and features);
+    with ``observables``, the mean over those and each observable curve's (lateral strain, broken bonds, ...)."""
+    errors = regime_errors(blocks, residuals)
+    values = [e["relative_rms"] for e in errors["tests"].values()]
+    if observables:
+        values += [e["relative_rms"] for e in errors["observables"].values()]
+    return float(np.mean(values)) if values else 0.0
