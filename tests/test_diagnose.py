@@ -8,7 +8,7 @@ from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded
 from aerowarp.fit.error_measures import overall_error
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
-from aerowarp.fit.verdict import loading_note, missing_designs, sizing_note, unresolvable_advice
+from aerowarp.fit.verdict import loading_note, missing_designs, reach_note, segment_fit, sizing_note, unresolvable_advice
 
 X = np.linspace(0.0, 0.8, 120)
 LABELS = np.where(X < 0.04, "elastic", np.where(X < 0.6, "plateau", "densification"))
@@ -87,6 +87,23 @@ def test_a_residual_no_candidate_explains_is_reported_unexplained_in_its_regime(
     report = linear_diagnosis(blocks(), [noise(rng) + bump, noise(rng) + bump], BASE, CANDIDATES)
     assert report["verdict"]["kind"] == "unexplained"
     assert report["verdict"]["regime"] == "plateau"
+    assert set(report["verdict"]["candidates_on_segment"]) == {c.name for c in CANDIDATES}
+
+
+def test_an_unexplained_verdict_says_whether_any_candidate_could_reach_the_failing_segment():
+    residual = np.array([-1.0, -1.0, -1.0])
+    wrong_way = segment_fit(residual, np.array([0.01, 0.01, 0.01]), (0.0, np.inf))
+    assert wrong_way["coefficient"] == 0.0 and wrong_way["explained_fraction"] == 0.0
+    assert wrong_way["probe_ratio"] == pytest.approx(0.01)
+    too_small = segment_fit(residual, np.array([-0.05, -0.05, -0.05]), (0.0, np.inf))
+    assert too_small["coefficient"] == 4.0 and too_small["explained_fraction"] == pytest.approx(1 - 0.8 ** 2)
+    verdict = {"kind": "unexplained", "quantity": "bet_surface_area_m2_per_kg"}
+    note = reach_note(verdict, {"a": wrong_way, "b": too_small})
+    assert "no candidate explains half of it" in note and "the largest, b, moves it by 5.0%" in note
+    assert "acts on bet_surface_area_m2_per_kg there" in note
+    reaching = segment_fit(residual, np.array([-0.5, -0.5, -0.5]), (0.0, np.inf))
+    assert "a2 would explain 100% of it at 2 probe strengths" in reach_note(verdict, {"a2": reaching})
+    assert reach_note({"kind": "none"}, {"a": reaching}) == ""
 
 
 def test_regimes_of_a_thesis_like_curve():

@@ -43,7 +43,9 @@ Method (linear, with common random numbers):
    missing effect", naming the candidates the design cannot resolve and, from their ``shows_in``, the tests
    the dataset lacks in which they would show (:func:`aerowarp.fit.verdict.unresolvable_advice`). A named candidate whose size the
    first-order model cannot predict (beyond ``FIRST_ORDER_REACH`` probe strengths, or a predicted error that
-   rises) is flagged (:func:`aerowarp.fit.verdict.sizing_note`). The family-wise false-positive rate is at most 2 alpha (candidates,
+   rises) is flagged (:func:`aerowarp.fit.verdict.sizing_note`); an "unexplained residual" verdict says whether any
+   candidate could explain its segment within that reach (``candidates_on_segment``,
+   :func:`aerowarp.fit.verdict.reach_note`): if none can, the missing mechanism acts on that quantity. The family-wise false-positive rate is at most 2 alpha (candidates,
    then segments).
 """
 
@@ -58,7 +60,7 @@ from scipy import stats
 
 from .error_measures import overall_error, regime_errors
 from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite
-from .verdict import ambiguity_groups, decide, loading_note, sizing_note
+from .verdict import ambiguity_groups, decide, loading_note, reach_note, segment_fit, sizing_note
 
 DEFAULT_ALPHA = 0.01
 DEFAULT_AMBIGUITY_CHI2 = 4.0
@@ -208,6 +210,25 @@ def residual_segments(blocks: Sequence[Block], whiten: Whitener, basis: np.ndarr
     return sorted(out, key=lambda row: row["p"])
 
 
+def retuned_residual(residual, base_columns, base_names, delta_base) -> np.ndarray:
+    """The stacked residual after the base re-tune ``delta_base``, unwhitened (the statistics' units)."""
+    r = _stack(residual)
+    for name, step in zip(base_names, delta_base):
+        r = r - step * _stack(base_columns[name])
+    return r
+
+
+def segment_fits(verdict: dict, blocks: Sequence[Block], retuned: Sequence[np.ndarray],
+                 candidates: Sequence[Candidate]) -> dict[str, dict[str, float]]:
+    """{candidate: :func:`~aerowarp.fit.verdict.segment_fit`} on the verdict's failing (test, quantity, regime) segment,
+    in the statistics' units after the base re-tune."""
+    for k, (block, r) in enumerate(zip(blocks, retuned)):
+        if (block.test_id, block.quantity) == (verdict["test"], verdict["quantity"]):
+            mask = block.labels == verdict["regime"]
+            return {c.name: segment_fit(r[mask], np.asarray(c.signature[k], float)[mask], c.bounds) for c in candidates}
+    return {}
+
+
 @dataclasses.dataclass(frozen=True)
 class RawView:
     """The same comparison in the quantities' own units, for the user-facing error tables when the statistics
@@ -313,6 +334,11 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         row.pop("_s")
     verdict = decide(rows, groups, segments_base, segments_after, alpha, designs_present)
     verdict["text"] += sizing_note(verdict, rows)
+    if verdict["kind"] == "unexplained":
+        fits = segment_fits(verdict, blocks, _split(retuned_residual(residual, base_columns, base_names, delta_base), blocks),
+                            candidates)
+        verdict["candidates_on_segment"] = fits
+        verdict["text"] += reach_note(verdict, fits)
     return {
         "points": n_points, "base_parameters": base_names, "base_rank": rank,
         "chi2": total_chi2, "chi2_after_base_retune": after_base, "dof_after_base_retune": dof,

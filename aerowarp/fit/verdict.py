@@ -59,7 +59,7 @@ def decide(rows, groups, segments_base, segments_after, alpha, designs_present: 
         left = segments_after[0] if segments_after else None
         group = next((g["effects"] for g in groups if best["effect"] in g["effects"]), [best["effect"]])
         if left is not None and left["p_corrected"] < alpha:
-            return {"kind": "unexplained", "regime": left["regime"], "test": left["test"], "effect": None,
+            return {"kind": "unexplained", "regime": left["regime"], "test": left["test"], "quantity": left["quantity"], "effect": None,
                     "partial_candidate": best["effect"], "ambiguity_group": group, "p_residual_after": left["p_corrected"],
                     "text": f"unexplained residual in regime {_where(left)}: it stays significant after the best candidate, "
                             f"{best['effect']}, is added"}
@@ -70,7 +70,8 @@ def decide(rows, groups, segments_base, segments_after, alpha, designs_present: 
                 "p_residual_after": left["p_corrected"] if left else 1.0}
     worst = segments_base[0] if segments_base else None
     if worst is not None and worst["p_corrected"] < alpha:
-        return {"kind": "unexplained", "regime": worst["regime"], "test": worst["test"], "effect": None, "partial_candidate": None,
+        return {"kind": "unexplained", "regime": worst["regime"], "test": worst["test"], "quantity": worst["quantity"],
+                "effect": None, "partial_candidate": None,
                 "text": f"unexplained residual in regime {_where(worst)}: no candidate explains it"}
     unresolved = [row for row in rows if not row["resolvable"]]
     missing = missing_designs(unresolved, designs_present)
@@ -117,6 +118,34 @@ def sizing_note(verdict: dict, rows: Sequence[dict]) -> str:
     return (f"; its size is beyond the first-order prediction ({row['coefficient']:.2g} probe strengths, expected error "
             f"{row['expected_error_before']:.3g} -> {row['expected_error_after']:.3g}): the model is far from the data, "
             f"calibrate the base parameters first (aerowarp calibrate), then fit {name} with add-effect")
+
+
+def segment_fit(residual: np.ndarray, signature: np.ndarray, bounds: tuple[float, float],
+                reach: float = FIRST_ORDER_REACH) -> dict[str, float]:
+    """How far a candidate reaches on one residual segment: its best coefficient (within ``bounds`` and at most
+    ``reach`` probe strengths), the fraction [1] of the residual's sum of squares that removes, and the size of its
+    change at the probe strength over the residual's (``probe_ratio`` [1])."""
+    norm, total = float(signature @ signature), float(residual @ residual)
+    if norm == 0.0 or total == 0.0:
+        return {"coefficient": 0.0, "explained_fraction": 0.0, "probe_ratio": 0.0}
+    a = float(np.clip(signature @ residual / norm, max(bounds[0], -reach), min(bounds[1], reach)))
+    return {"coefficient": a, "explained_fraction": 1.0 - float(np.sum((residual - a * signature) ** 2)) / total,
+            "probe_ratio": float(np.sqrt(norm / total))}
+
+
+def reach_note(verdict: dict, fits: dict[str, dict[str, float]]) -> str:
+    """What to add to an "unexplained residual" verdict: whether any candidate could explain the failing segment
+    within the first-order reach (``fits``: {candidate: :func:`segment_fit`}); "" for other verdicts."""
+    if verdict.get("kind") != "unexplained" or not fits:
+        return ""
+    best = max(fits, key=lambda name: fits[name]["explained_fraction"])
+    if fits[best]["explained_fraction"] >= 0.5:
+        return (f"; {best} would explain {fits[best]['explained_fraction']:.0%} of it at {fits[best]['coefficient']:.2g} "
+                "probe strengths, but not together with the rest of the data")
+    largest = max(fits, key=lambda name: fits[name]["probe_ratio"])
+    return (f"; no candidate explains half of it within {FIRST_ORDER_REACH:g} probe strengths (at its probe strength "
+            f"the largest, {largest}, moves it by {fits[largest]['probe_ratio']:.1%} of the residual): the missing "
+            f"mechanism acts on {verdict.get('quantity', 'this quantity')} there")
 
 
 def loading_note(verdict: dict, inertial_number: float) -> str:
