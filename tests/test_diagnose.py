@@ -302,3 +302,6 @@ def test_a_verdict_whose_effect_the_first_order_model_cannot_size_says_so():
     assert sizing_note({"kind": "effect", "effect": "cryogenic_bonds"}, [sized]) == ""
     assert "0.76 -> 1.3" in sizing_note({"kind": "effect", "effect": "cryogenic_bonds"}, [dict(sized, expected_error_after=1.3)])
     assert sizing_note({"kind": "none"}, [row]) == ""
+    # an effect named for its observables (bond plasticity: the broken bonds) may leave the stress error as it is
+    observed = dict(sized, expected_error_after=0.31, expected_error_all_before=2.0, expected_error_all_after=0.1)
+    assert sizing_note({"kind": "effect", "effect": "cryogenic_bonds"}, [observed]) == ""

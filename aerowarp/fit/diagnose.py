@@ -312,6 +312,8 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             "signature_reliability": reliability, "resolvable": bool(resolvable),
             "expected_error_before": overall_error(raw.blocks, raw.residual),
             "expected_error_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks)),
+            "expected_error_all_before": overall_error(raw.blocks, raw.residual, observables=True),
+            "expected_error_all_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks), observables=True),
             "fixes_regimes": fixes_regimes, "fixes_tests": fixes_tests,
             "error_after_by_regime": {name: e["relative_rms"] for name, e in errors_after["regimes"].items()},
             "error_after_by_test": {name: e["relative_rms"] for name, e in errors_after["tests"].items()},

@@ -107,17 +107,19 @@ FIRST_ORDER_REACH = 4.0
 
 def sizing_note(verdict: dict, rows: Sequence[dict]) -> str:
     """What to add to a verdict whose named (or partial) candidate the first-order model cannot size: its
-    coefficient beyond :data:`FIRST_ORDER_REACH` probe strengths, or a predicted error that rises; "" otherwise."""
+    coefficient beyond :data:`FIRST_ORDER_REACH` probe strengths, or a predicted error (over tests and observables,
+    where the rows carry it) that rises; "" otherwise."""
     name = verdict.get("effect") or verdict.get("partial_candidate")
     row = next((r for r in rows if r["effect"] == name), None)
     if row is None:
         return ""
-    rises = row["expected_error_after"] > row["expected_error_before"]
-    if abs(row["coefficient"]) <= FIRST_ORDER_REACH and not rises:
+    before = row.get("expected_error_all_before", row["expected_error_before"])
+    after = row.get("expected_error_all_after", row["expected_error_after"])
+    if abs(row["coefficient"]) <= FIRST_ORDER_REACH and after <= before:
         return ""
     return (f"; its size is beyond the first-order prediction ({row['coefficient']:.2g} probe strengths, expected error "
-            f"{row['expected_error_before']:.3g} -> {row['expected_error_after']:.3g}): the model is far from the data, "
-            f"calibrate the base parameters first (aerowarp calibrate), then fit {name} with add-effect")
+            f"{before:.3g} -> {after:.3g}): the model is far from the data, calibrate the base parameters first "
+            f"(aerowarp calibrate), then fit {name} with add-effect")
 
 
 def segment_fit(residual: np.ndarray, signature: np.ndarray, bounds: tuple[float, float],
