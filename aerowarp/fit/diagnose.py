@@ -41,12 +41,12 @@ Method (linear, with common random numbers):
    added; "unexplained residual in regime X" when a segment (X its regime) stays significant after the
    best candidate, or is significant after the base re-tune while no candidate is; else "no significant
    missing effect", naming the candidates the design cannot resolve and, from their ``shows_in``, the tests
-   the dataset lacks in which they would show (:func:`aerowarp.fit.verdict.unresolvable_advice`). A named candidate whose size the
-   first-order model cannot predict (beyond ``FIRST_ORDER_REACH`` probe strengths, or a predicted error that
-   rises) is flagged (:func:`aerowarp.fit.verdict.sizing_note`); an "unexplained residual" verdict says whether any
-   candidate could explain its segment within that reach (``candidates_on_segment``,
-   :func:`aerowarp.fit.verdict.reach_note`): if none can, the missing mechanism acts on that quantity. The family-wise false-positive rate is at most 2 alpha (candidates,
-   then segments).
+   the dataset lacks in which they would show. A named candidate whose size the first-order model cannot
+   predict (beyond ``FIRST_ORDER_REACH`` probe strengths, or a predicted error that rises) is flagged; an
+   "unexplained residual" verdict says whether any candidate could explain its segment within that reach
+   (``candidates_on_segment``): if none can, the missing mechanism acts on that quantity
+   (:mod:`aerowarp.fit.verdict`). The family-wise false-positive rate is at most 2 alpha (candidates, then
+   segments).
 """
 
 from __future__ import annotations
@@ -210,14 +210,6 @@ def residual_segments(blocks: Sequence[Block], whiten: Whitener, basis: np.ndarr
     return sorted(out, key=lambda row: row["p"])
 
 
-def retuned_residual(residual, base_columns, base_names, delta_base) -> np.ndarray:
-    """The stacked residual after the base re-tune ``delta_base``, unwhitened (the statistics' units)."""
-    r = _stack(residual)
-    for name, step in zip(base_names, delta_base):
-        r = r - step * _stack(base_columns[name])
-    return r
-
-
 def segment_fits(verdict: dict, blocks: Sequence[Block], retuned: Sequence[np.ndarray],
                  candidates: Sequence[Candidate]) -> dict[str, dict[str, float]]:
     """{candidate: :func:`~aerowarp.fit.verdict.segment_fit`} on the verdict's failing (test, quantity, regime) segment,
@@ -337,8 +329,8 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     verdict = decide(rows, groups, segments_base, segments_after, alpha, designs_present)
     verdict["text"] += sizing_note(verdict, rows)
     if verdict["kind"] == "unexplained":
-        fits = segment_fits(verdict, blocks, _split(retuned_residual(residual, base_columns, base_names, delta_base), blocks),
-                            candidates)
+        retuned = _stack(residual) - sum((step * _stack(base_columns[name]) for name, step in zip(base_names, delta_base)), 0.0)
+        fits = segment_fits(verdict, blocks, _split(retuned, blocks), candidates)
         verdict["candidates_on_segment"] = fits
         verdict["text"] += reach_note(verdict, fits)
     return {

@@ -59,7 +59,8 @@ def decide(rows, groups, segments_base, segments_after, alpha, designs_present: 
         left = segments_after[0] if segments_after else None
         group = next((g["effects"] for g in groups if best["effect"] in g["effects"]), [best["effect"]])
         if left is not None and left["p_corrected"] < alpha:
-            return {"kind": "unexplained", "regime": left["regime"], "test": left["test"], "quantity": left["quantity"], "effect": None,
+            return {"kind": "unexplained", "regime": left["regime"], "test": left["test"], "quantity": left["quantity"],
+                    "effect": None,
                     "partial_candidate": best["effect"], "ambiguity_group": group, "p_residual_after": left["p_corrected"],
                     "text": f"unexplained residual in regime {_where(left)}: it stays significant after the best candidate, "
                             f"{best['effect']}, is added"}
@@ -93,7 +94,8 @@ def unresolvable_advice(missing: dict[str, list[str]]) -> str:
     """The verdict's advice on the candidates it cannot resolve (``missing``: :func:`missing_designs`): the tests
     (keys of aerowarp.effects.TEST_DESIGNS) they would show in that the dataset lacks, or, where it has them
     all, that only more specimens or a model whose stress they move would help."""
-    parts = [f"{name} would show in {' or '.join(designs)}, which this dataset lacks" for name, designs in missing.items() if designs]
+    parts = [f"{name} would show in {' or '.join(designs)}, which this dataset lacks"
+             for name, designs in missing.items() if designs]
     covered = [name for name, designs in missing.items() if not designs]
     if covered:
         parts.append(f"{', '.join(covered)} show in tests it has: more model seeds and replicates, or a model whose "
