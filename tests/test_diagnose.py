@@ -305,3 +305,18 @@ def test_a_verdict_whose_effect_the_first_order_model_cannot_size_says_so():
     # an effect named for its observables (bond plasticity: the broken bonds) may leave the stress error as it is
     observed = dict(sized, expected_error_after=0.31, expected_error_all_before=2.0, expected_error_all_after=0.1)
     assert sizing_note({"kind": "effect", "effect": "cryogenic_bonds"}, [observed]) == ""
+
+
+def test_a_candidate_fitted_at_a_few_per_cent_of_its_probe_strength_is_not_named():
+    """A residual that is 2 % of a candidate's probe signature, 30 noise units tall: detected, but only at a size the
+    secant signature (null to probe) cannot vouch for, so the verdict names nothing and says why."""
+    rng = np.random.default_rng(31)
+    hump = 3 * np.exp(-((X - 0.3) / 0.05) ** 2)
+    residual = [noise(rng) + 0.02 * 500.0 * hump for _ in range(2)]
+    huge = Candidate("threshold", [500.0 * hump, 500.0 * hump])
+    report = linear_diagnosis(blocks(), residual, BASE, [huge])
+    row = report["candidates"][0]
+    assert row["coefficient"] < 0.25 and row["below_first_order_reach"] and not row["significant"]
+    assert report["verdict"]["kind"] != "effect"
+    if report["verdict"]["kind"] == "none":
+        assert report["verdict"]["below_first_order_reach"] == ["threshold"]

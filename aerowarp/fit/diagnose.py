@@ -42,7 +42,9 @@ Method (linear, with common random numbers):
    best candidate, or is significant after the base re-tune while no candidate is; else "no significant
    missing effect", naming the candidates the design cannot resolve and, from their ``shows_in``, the tests
    the dataset lacks in which they would show. A named candidate whose size the first-order model cannot
-   predict (beyond ``FIRST_ORDER_REACH`` probe strengths, or a predicted error that rises) is flagged; an
+   predict (beyond ``FIRST_ORDER_REACH`` probe strengths, or a predicted error that rises) is flagged, and one
+   whose fitted size is below ``FIRST_ORDER_FLOOR`` probe strengths is not named at all (a secant signature from
+   null to the probe says nothing about a threshold effect at a few per cent of it); an
    "unexplained residual" verdict says whether any candidate could explain its segment within that reach
    (``candidates_on_segment``): if none can, the missing mechanism acts on that quantity
    (:mod:`aerowarp.fit.verdict`). The family-wise false-positive rate is at most 2 alpha (candidates, then
@@ -60,7 +62,7 @@ from scipy import stats
 
 from .error_measures import overall_error, regime_errors
 from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite
-from .verdict import ambiguity_groups, decide, loading_note, reach_note, segment_fit, sizing_note
+from .verdict import FIRST_ORDER_FLOOR, ambiguity_groups, decide, loading_note, reach_note, segment_fit, sizing_note
 
 DEFAULT_ALPHA = 0.01
 DEFAULT_AMBIGUITY_CHI2 = 4.0
@@ -316,8 +318,10 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     k = max(len(rows), 1)
     for row in rows:
         row["p_value_corrected"] = min(1.0, row["p_value"] * k)
-        row["significant"] = bool(row["resolvable"] and row["p_value"] * k < alpha and row["chi2_drop"] > 0)
-    rows.sort(key=lambda row: (not row["resolvable"], -row["chi2_drop"]))
+        detected = row["resolvable"] and row["p_value"] * k < alpha and row["chi2_drop"] > 0
+        row["below_first_order_reach"] = bool(detected and abs(row["coefficient"]) < FIRST_ORDER_FLOOR)
+        row["significant"] = bool(detected and not row["below_first_order_reach"])
+    rows.sort(key=lambda row: (not row["resolvable"], row["below_first_order_reach"], -row["chi2_drop"]))
     groups = ambiguity_groups(rows, ambiguity_chi2, designs_present)
     segments_after = None
     if rows and rows[0]["significant"]:

@@ -77,11 +77,16 @@ def decide(rows, groups, segments_base, segments_after, alpha, designs_present: 
     unresolved = [row for row in rows if not row["resolvable"]]
     missing = missing_designs(unresolved, designs_present)
     text = "no significant missing effect"
+    too_small = [row for row in rows if row.get("below_first_order_reach")]
+    if too_small:
+        text += "; " + ", ".join(f"{row['effect']} matches the residual only at {row['coefficient']:.2g} probe strengths"
+                                 for row in too_small) + f", below the first-order reach ({FIRST_ORDER_FLOOR:g}): not named"
     if unresolved:
         text += (f"; this design cannot resolve {', '.join(row['effect'] for row in unresolved)} (signatures within the "
                  f"model's own seed scatter){unresolvable_advice(missing)}")
     return {"kind": "none", "effect": None, "regime": None, "text": text,
-            "not_resolvable": [row["effect"] for row in unresolved], "missing_designs": missing}
+            "not_resolvable": [row["effect"] for row in unresolved], "missing_designs": missing,
+            "below_first_order_reach": [row["effect"] for row in too_small]}
 
 
 def missing_designs(rows: Sequence[dict], designs_present: Sequence[str]) -> dict[str, list[str]]:
@@ -105,6 +110,9 @@ def unresolvable_advice(missing: dict[str, list[str]]) -> str:
 
 FIRST_ORDER_REACH = 4.0
 """Largest coefficient [probe strengths] the first-order prediction is trusted at (add-effect's scan reaches 4x)."""
+FIRST_ORDER_FLOOR = 0.25
+"""Smallest coefficient [probe strengths] a candidate is named at (add-effect's scan starts at 0.25x): the signature is
+the secant from null to the probe, and a threshold effect (bond yield) at a few per cent of it does not follow it."""
 
 
 def sizing_note(verdict: dict, rows: Sequence[dict]) -> str:
