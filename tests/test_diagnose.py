@@ -316,7 +316,8 @@ def test_a_candidate_fitted_at_a_few_per_cent_of_its_probe_strength_is_not_named
     huge = Candidate("threshold", [500.0 * hump, 500.0 * hump])
     report = linear_diagnosis(blocks(), residual, BASE, [huge])
     row = report["candidates"][0]
-    assert row["coefficient"] < 0.25 and row["below_first_order_reach"] and not row["significant"]
+    assert row["coefficient"] < 0.25 and row["below_first_order_floor"] and not row["significant"]
     assert report["verdict"]["kind"] != "effect"
-    if report["verdict"]["kind"] == "none":
-        assert report["verdict"]["below_first_order_reach"] == ["threshold"]
+    assert report["verdict"]["kind"] == "none"     # the plateau's segment shapes miss so narrow a hump at this seed
+    assert report["verdict"]["below_first_order_floor"] == ["threshold"]
+    assert "threshold matches the residual only at 0.021 probe strengths" in report["verdict"]["text"]

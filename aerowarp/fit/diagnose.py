@@ -212,6 +212,11 @@ def residual_segments(blocks: Sequence[Block], whiten: Whitener, basis: np.ndarr
     return sorted(out, key=lambda row: row["p"])
 
 
+def _column_matrix(columns: dict[str, list[np.ndarray]], names: Sequence[str], n_points: int) -> np.ndarray:
+    """(n_points, len(names)) matrix of the stacked, unwhitened per-block columns ``columns[name]``."""
+    return np.column_stack([_stack(columns[name]) for name in names]) if names else np.zeros((n_points, 0))
+
+
 def segment_fits(verdict: dict, blocks: Sequence[Block], retuned: Sequence[np.ndarray],
                  candidates: Sequence[Candidate]) -> dict[str, dict[str, float]]:
     """{candidate: :func:`~aerowarp.fit.verdict.segment_fit`} on the verdict's failing (test, quantity, regime) segment,
@@ -267,10 +272,11 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
 
     # The residual after re-tuning the base parameters alone, back in raw units, for "where it fails".
     raw_r = _stack(raw.residual)
-    jb_raw = np.column_stack([_stack(raw.base_columns[name]) for name in base_names]) if base_names else np.zeros((n_points, 0))
+    jb_raw = _column_matrix(raw.base_columns, base_names, n_points)
     delta_base = np.linalg.lstsq(jb, z, rcond=None)[0] if base_names else np.zeros(0)
-    retuned_raw = raw_r - (jb_raw @ delta_base if base_names else 0.0)
+    retuned_raw = raw_r - jb_raw @ delta_base
     errors_now = regime_errors(raw.blocks, raw.residual)
+    error_now, error_all_now = overall_error(raw.blocks, raw.residual), overall_error(raw.blocks, raw.residual, observables=True)
     errors_retuned = regime_errors(raw.blocks, _split(retuned_raw, raw.blocks))
 
     rows = []
@@ -286,7 +292,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         # joint least squares of base parameters and the candidate, at the bounded coefficient
         s_raw = _stack(raw.signatures[cand.name])
         delta = np.linalg.lstsq(jb, z - a * s, rcond=None)[0] if base_names else np.zeros(0)
-        fitted_raw = raw_r - a * s_raw - (jb_raw @ delta if base_names else 0.0)
+        fitted_raw = raw_r - a * s_raw - jb_raw @ delta
         errors_after = regime_errors(raw.blocks, _split(fitted_raw, raw.blocks))
         absorbed = 1.0 - float(ps @ ps) / float(s @ s) if float(s @ s) > 0 else 1.0
         deviations = (None if cand.seed_deviations is None
@@ -304,9 +310,9 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             "signature_noise_units": float(math.sqrt(float(ps @ ps) ** 2 / variance)) if variance > 0 else 0.0,
             "absorbed_by_base_fraction": float(absorbed),
             "signature_reliability": reliability, "resolvable": bool(resolvable),
-            "expected_error_before": overall_error(raw.blocks, raw.residual),
+            "expected_error_before": error_now,
             "expected_error_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks)),
-            "expected_error_all_before": overall_error(raw.blocks, raw.residual, observables=True),
+            "expected_error_all_before": error_all_now,
             "expected_error_all_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks), observables=True),
             "fixes_regimes": fixes_regimes, "fixes_tests": fixes_tests,
             "error_after_by_regime": {name: e["relative_rms"] for name, e in errors_after["regimes"].items()},
@@ -319,9 +325,9 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     for row in rows:
         row["p_value_corrected"] = min(1.0, row["p_value"] * k)
         detected = row["resolvable"] and row["p_value"] * k < alpha and row["chi2_drop"] > 0
-        row["below_first_order_reach"] = bool(detected and abs(row["coefficient"]) < FIRST_ORDER_FLOOR)
-        row["significant"] = bool(detected and not row["below_first_order_reach"])
-    rows.sort(key=lambda row: (not row["resolvable"], row["below_first_order_reach"], -row["chi2_drop"]))
+        row["below_first_order_floor"] = bool(detected and abs(row["coefficient"]) < FIRST_ORDER_FLOOR)
+        row["significant"] = bool(detected and not row["below_first_order_floor"])
+    rows.sort(key=lambda row: (not row["resolvable"], row["below_first_order_floor"], -row["chi2_drop"]))
     groups = ambiguity_groups(rows, ambiguity_chi2, designs_present)
     segments_after = None
     if rows and rows[0]["significant"]:
@@ -333,7 +339,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     verdict = decide(rows, groups, segments_base, segments_after, alpha, designs_present)
     verdict["text"] += sizing_note(verdict, rows)
     if verdict["kind"] == "unexplained":
-        retuned = _stack(residual) - sum((step * _stack(base_columns[name]) for name, step in zip(base_names, delta_base)), 0.0)
+        retuned = _stack(residual) - _column_matrix(base_columns, base_names, n_points) @ delta_base
         fits = segment_fits(verdict, blocks, _split(retuned, blocks), candidates)
         verdict["candidates_on_segment"] = fits
         verdict["text"] += reach_note(verdict, fits)

@@ -77,16 +77,16 @@ def decide(rows, groups, segments_base, segments_after, alpha, designs_present: 
     unresolved = [row for row in rows if not row["resolvable"]]
     missing = missing_designs(unresolved, designs_present)
     text = "no significant missing effect"
-    too_small = [row for row in rows if row.get("below_first_order_reach")]
+    too_small = [row for row in rows if row.get("below_first_order_floor")]
     if too_small:
         text += "; " + ", ".join(f"{row['effect']} matches the residual only at {row['coefficient']:.2g} probe strengths"
-                                 for row in too_small) + f", below the first-order reach ({FIRST_ORDER_FLOOR:g}): not named"
+                                 for row in too_small) + f", below the first-order floor ({FIRST_ORDER_FLOOR:g}): not named"
     if unresolved:
         text += (f"; this design cannot resolve {', '.join(row['effect'] for row in unresolved)} (signatures within the "
                  f"model's own seed scatter){unresolvable_advice(missing)}")
     return {"kind": "none", "effect": None, "regime": None, "text": text,
             "not_resolvable": [row["effect"] for row in unresolved], "missing_designs": missing,
-            "below_first_order_reach": [row["effect"] for row in too_small]}
+            "below_first_order_floor": [row["effect"] for row in too_small]}
 
 
 def missing_designs(rows: Sequence[dict], designs_present: Sequence[str]) -> dict[str, list[str]]:
