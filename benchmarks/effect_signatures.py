@@ -1,7 +1,8 @@
 """Which effects can a test design detect at all? Signature against structure-seed scatter, per effect.
 
 Usage:  python benchmarks/effect_signatures.py [--particles 300] [--seeds 8] [--speed M_S] [--mass-scaling]
-        [--flexure] [--scene SCENE] [--executor local] [--workers 2] [--cache DIR] [--json out.json]
+        [--flexure] [--scene SCENE] [--set section.key=VALUE ...] [--vary NAME:section.key=VALUE ...]
+        [--executor local] [--workers 2] [--cache DIR] [--json out.json]
 
 For the hidden-effect benchmark's model and design (aerowarp/fit/selftest.py: CI_SCENE, DESIGN) it runs the
 base model and every effect at its probe strength on the same ``--seeds`` structure seeds (common random
@@ -15,7 +16,8 @@ needs many replicates to be seen, whatever the statistics. A perturbation that o
 trajectories (DEM chaos) still shows about 1/sqrt(seeds) (the "chaos floor" printed), so read ratios near
 it as no signature. ``--speed`` and ``--mass-scaling`` change the loading, to see how the signatures
 depend on whether the test is quasi-static (the run summaries' inertial number is printed too).
-``--flexure`` replaces the design by one three-point bend to 6 % bending strain of Table 5's beam cut from
+``--set`` changes the model itself (every run); ``--vary`` adds rows for mechanisms outside the library, given as
+direct changes of scene values. ``--flexure`` replaces the design by one three-point bend to 6 % bending strain of Table 5's beam cut from
 the model at its density (``aerowarp.fit.compare.flexure_overrides``: ~5000 particles whatever the model's size).
 """
 
@@ -57,6 +59,16 @@ def detectability(base: np.ndarray, changed: np.ndarray, column: str) -> float:
     return float(np.sqrt(np.mean((changed - base).mean(axis=0) ** 2)) / scatter) if scatter > 0 else float("nan")
 
 
+def vary_variant(item: str) -> tuple[str, dict]:
+    """``NAME:section.key=VALUE[;section.key=VALUE]`` -> (NAME, overrides)."""
+    from aerowarp.errors import InputError
+    from aerowarp.scene import parse_set
+    name, sep, changes = item.partition(":")
+    if not sep or not name.strip() or not changes.strip():
+        raise InputError("--vary", item, "is not NAME:section.key=VALUE", "write e.g. --vary 'no friction:material.friction=0'")
+    return name.strip(), parse_set([c.strip() for c in changes.split(";") if c.strip()])
+
+
 def main() -> int:
     from aerowarp.effects.base import list_effects
     from aerowarp.fit import selftest
@@ -64,6 +76,7 @@ def main() -> int:
     from aerowarp.fit.compare import flexure_overrides, run_scenes
     from aerowarp.fit.executor import Executor
     from aerowarp.fit.residuals import path_coordinate
+    from aerowarp.scene import parse_set
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--particles", type=int, default=300, help="specimen size [balls]")
@@ -74,6 +87,11 @@ def main() -> int:
     parser.add_argument("--scene", type=Path, default=None,
                         help="measure this scene (e.g. scenes/thesis_compression_small.toml) instead of the CI model; "
                              "--particles and --mass-scaling then do not apply, --speed still does")
+    parser.add_argument("--set", action="append", metavar="section.key=VALUE",
+                        help="override a value of the model scene, e.g. --set material.bond_radius_m=3.5e-8 (repeatable)")
+    parser.add_argument("--vary", action="append", metavar="NAME:section.key=VALUE[;section.key=VALUE]",
+                        help="a mechanism outside the library, as a direct change of scene values, compared like the "
+                             "effects (repeatable), e.g. --vary 'platen friction 0:material.wall_friction=0'")
     parser.add_argument("--executor", choices=("auto", "serial", "local"), default="auto")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--cache", type=Path, default=None, help="run-cache folder kept between invocations")
@@ -86,8 +104,11 @@ def main() -> int:
         scene = load_scene(args.scene, {"protocol.platen_speed_m_s": args.speed} if args.speed else None)
     else:
         scene = selftest.model_scene(selftest.ci_scene(args.particles, args.speed, args.mass_scaling))
+    scene = scene.with_overrides(parse_set(args.set)) if args.set else scene
+    extra = [vary_variant(item) for item in args.vary or ()]
     effects = [e for e in list_effects()]
-    variants = [("base", {})] + [(e.name, {f"effects.{e.name}.{e.strength}": e.probe}) for e in effects]
+    variants = ([("base", {})] + [(e.name, {f"effects.{e.name}.{e.strength}": e.probe}) for e in effects] + extra)
+    names = [e.name for e in effects] + [name for name, _ in extra]
     seeds = [101 + k for k in range(args.seeds)]
     design = ([{"id": "flexure", "overrides": flexure_overrides(scene) | {"protocol.target_strain": 0.06}}]
               if args.flexure else [dict(t, overrides=selftest._test_overrides(t)) for t in selftest.DESIGN])
@@ -109,9 +130,9 @@ def main() -> int:
         inertial[tid] = float(np.median([records[(s, "base", tid)]["summary"].get("inertial_number_elastic", np.nan) for s in seeds]))
         for column in OBSERVABLES:
             base = np.array([on_grid(records[(s, "base", tid)], column, grid) for s in seeds])
-            for e in effects:
-                changed = np.array([on_grid(records[(s, e.name, tid)], column, grid) for s in seeds])
-                table.setdefault(e.name, {}).setdefault(tid, {})[column] = detectability(base, changed, column)
+            for name in names:
+                changed = np.array([on_grid(records[(s, name, tid)], column, grid) for s in seeds])
+                table.setdefault(name, {}).setdefault(tid, {})[column] = detectability(base, changed, column)
 
     floor = 1.0 / np.sqrt(len(seeds))
     print(f"{args.scene or f'CI model, {args.particles} particles'}, {len(seeds)} seeds, loading: "
