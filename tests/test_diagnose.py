@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded_coefficient, drop_p_value, linear_diagnosis,
+                                   needs_refinement, refine_best_candidate,
                                    orthonormal_basis, project_out, signature_reliability)
 from aerowarp.fit.error_measures import overall_error
 from aerowarp.fit.regimes import densification_onset, detect_regimes
@@ -321,3 +322,41 @@ def test_a_candidate_fitted_at_a_few_per_cent_of_its_probe_strength_is_not_named
     assert report["verdict"]["kind"] == "none"     # the plateau's segment shapes miss so narrow a hump at this seed
     assert report["verdict"]["below_first_order_floor"] == ["threshold"]
     assert "threshold matches the residual only at 0.021 probe strengths" in report["verdict"]["text"]
+
+
+def test_an_unexplained_verdict_is_rechecked_with_the_signature_measured_where_the_candidate_was_fitted():
+    """A candidate whose response is not linear in its strength (f(a) = a d1 + a^2 d2): its secant at the probe
+    (d1 + d2) has the wrong shape for data at a = 2, so the first-order verdict leaves a residual "unexplained";
+    re-measured at the fitted strength (the secant f(a) / a) it explains the data and is named."""
+    ramp = np.clip(X - 0.6, 0, None)
+    d1, d2 = 200 * ramp ** 2, 12 * np.exp(-((X - 0.7) / 0.04) ** 2)
+
+    def secant(a):
+        return Candidate("densify", [(a * d1 + a * a * d2) / a] * 2, shows_in=("densification",))
+
+    before, after = [], []
+    for seed in range(12):
+        rng = np.random.default_rng(40 + seed)
+        residual = [noise(rng) + 2.0 * d1 + 4.0 * d2 for _ in range(2)]
+        candidates = [secant(1.0)] + CANDIDATES[1:3]
+        first = linear_diagnosis(blocks(), residual, BASE, candidates)
+        refined = refine_best_candidate(first, candidates, lambda c: linear_diagnosis(blocks(), residual, BASE, c),
+                                        lambda name, a: secant(a))
+        before.append(first["verdict"]["kind"])
+        after.append(refined["verdict"].get("effect"))
+        if refined["refinements"]:
+            step = refined["refinements"][0]
+            assert step["effect"] == "densify" and step["from_probe_strengths"] == 1.0 and step["to_probe_strengths"] > 3
+    assert before.count("unexplained") == 12
+    assert after.count("densify") >= 9
+
+
+def test_only_a_reliable_candidate_fitted_away_from_its_secant_is_re_measured():
+    row = {"coefficient": 1.5, "signature_reliability": 40.0}
+    assert needs_refinement(row, 1.0)
+    assert not needs_refinement(row, 1.45)                               # within 10 % of where it was measured
+    assert not needs_refinement(dict(row, signature_reliability=6.0), 1.0)   # mostly seed noise: a re-draw, not a secant
+    assert not needs_refinement(dict(row, coefficient=0.1), 1.0)         # below the first-order floor: never named
+    named = {"verdict": {"kind": "effect", "effect": "densify", "text": "missing effect: densify"},
+             "candidates": [dict(row, effect="densify")]}
+    assert refine_best_candidate(named, CANDIDATES, None, None)["refinements"] == []

@@ -48,7 +48,14 @@ Method (linear, with common random numbers):
    "unexplained residual" verdict says whether any candidate could explain its segment within that reach
    (``candidates_on_segment``): if none can, the missing mechanism acts on that quantity
    (:mod:`aerowarp.fit.verdict`). The family-wise false-positive rate is at most 2 alpha (candidates, then
-   segments).
+   segments);
+8. refinement: an "unexplained residual" verdict whose best candidate was fitted more than ``REFINE_TOLERANCE``
+   away from where its signature was measured (the probe at first) is not trusted yet: if that signature is
+   reliable (``REFINE_MIN_RELIABILITY``: a noisy one would only be re-drawn, a second chance for the candidate), it is
+   re-measured as the secant from null to its fitted strength on the same seeds and steps 3-7
+   repeat (at most ``MAX_REFINEMENTS`` times). A strong effect whose response is not linear in its strength
+   (densification stiffening at twice its probe) is then named instead of leaving its own curvature as an
+   "unexplained" residual; a mechanism outside the library stays unexplained however its nearest candidate is sized.
 """
 
 from __future__ import annotations
@@ -83,6 +90,26 @@ class Candidate:
     meaning: str = ""
     seed_deviations: list[list[np.ndarray]] | None = None
     """Per signature seed, its change minus the seed-mean ``signature`` (per block): the signature's own noise."""
+
+
+REFINE_TOLERANCE = 0.1
+"""Relative distance [1] between a candidate's fitted coefficient and the one its signature was measured at beyond
+which step 8 re-measures the signature."""
+REFINE_MIN_RELIABILITY = 10.0
+"""Signature reliability [1] (:func:`signature_reliability`) below which step 8 does not re-measure a signature: with
+more than a tenth of its power in seed noise a re-measurement mostly re-draws that noise, a second chance for the
+candidate rather than a better secant (pruning dead ends, which removes a discrete set of particles, is typical)."""
+MAX_REFINEMENTS = 2
+"""Re-measurements of the best candidate's signature (step 8) at most."""
+
+
+def needs_refinement(row: dict, measured_at: float) -> bool:
+    """Whether step 8 re-measures a candidate (its report ``row``) whose signature is the secant to ``measured_at``
+    [probe strengths]: fitted more than :data:`REFINE_TOLERANCE` away from it, at or above the first-order floor,
+    with a reliable signature (:data:`REFINE_MIN_RELIABILITY`)."""
+    coefficient = float(row["coefficient"])
+    return (coefficient >= FIRST_ORDER_FLOOR and abs(coefficient - measured_at) > REFINE_TOLERANCE * measured_at
+            and row["signature_reliability"] >= REFINE_MIN_RELIABILITY)
 
 
 MIN_SIGNATURE_RELIABILITY = 2.0
@@ -357,6 +384,30 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     }
 
 
+def refine_best_candidate(report: dict, candidates: Sequence[Candidate], linear, remeasure) -> dict:
+    """Step 8 of the module docstring: while the verdict is "unexplained" and its best candidate ``needs_refinement``,
+    re-measure that candidate at its fitted coefficient (``remeasure(name, coefficient)`` returns the candidate with
+    the secant signature from null to there, per unit coefficient) and re-run ``linear(candidates)``. The report
+    returned lists the re-measurements under "refinements" (each with the verdict it replaced)."""
+    measured_at = {c.name: 1.0 for c in candidates}
+    refinements = []
+    for _ in range(MAX_REFINEMENTS):
+        verdict = report["verdict"]
+        name = verdict.get("partial_candidate") if verdict["kind"] == "unexplained" else None
+        row = next((r for r in report["candidates"] if r["effect"] == name), None)
+        if row is None or not needs_refinement(row, measured_at[name]):
+            break
+        coefficient = float(row["coefficient"])
+        candidates = [remeasure(name, coefficient) if c.name == name else c for c in candidates]
+        refinements.append({"effect": name, "from_probe_strengths": measured_at[name], "to_probe_strengths": coefficient,
+                            "verdict_before": verdict["text"]})
+        measured_at[name] = coefficient
+        report = linear(candidates)
+        report["verdict"]["text"] += f" (signature of {name} re-measured at {coefficient:.2g} probe strengths, where the previous fit put it)"
+    report["refinements"] = refinements
+    return report
+
+
 # --- the driver: simulations with common random numbers -----------------------------------------
 
 DEFAULT_BASE_PARAMETERS = ("material.bond_stiffness_scale", "material.bond_strength_scale", "material.kn_n_per_m")
@@ -502,28 +553,30 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     seeds = model_seeds_of(scene, model_seeds)
     signature_seeds = [seed + len(seeds) for seed in seeds]
 
-    variants: list[tuple[str, dict]] = [("base", {})]
-    variants += [(f"base:{p}", {p: base_values[p] * (1.0 + base_step)}) for p in base_parameters]
-    variants += [(f"effect:{e.name}", candidate_overrides(scene, e)) for e in effects]
     base_scenes = scenes_for_targets(scene, sims)
-    scenes, labels, index = [], [], {}
-    runs = [(seed, variants[:1]) for seed in seeds] + [(seed, variants) for seed in signature_seeds]
-    for seed, seed_variants in runs:
-        for label, changes in seed_variants:
-            for k, target in enumerate(sims):
-                if label.startswith("effect:"):
-                    effect = get_effect(label.split(":", 1)[1])
-                    if not effect.acts_at(base_scenes[k].get("protocol"), effect.with_strength(effect.probe)):
+    records: dict[tuple[str, int, int], dict] = {}
+
+    def simulate(plan, desc: str) -> None:
+        """Run every (label, changes, seeds, effect or None) of ``plan`` on every test the effect acts at, filing
+        the records under (label, test index, seed)."""
+        todo, keys, labels = [], [], []
+        for label, changes, seed_list, effect in plan:
+            for seed in seed_list:
+                for k, target in enumerate(sims):
+                    if effect is not None and not effect.acts_at(base_scenes[k].get("protocol"), effect.with_strength(effect.probe)):
                         continue
-                index[(label, k, seed)] = len(scenes)
-                scenes.append(scenes_for_targets(scene, [target], dict(changes) | {"structure.seed": seed})[0])
-                labels.append(f"{label} @ {target.test_id} seed {seed}")
-    records = run_scenes(scenes, executor, desc="diagnose", labels=labels)
+                    keys.append((label, k, seed))
+                    todo.append(scenes_for_targets(scene, [target], dict(changes) | {"structure.seed": seed})[0])
+                    labels.append(f"{label} @ {target.test_id} seed {seed}")
+        records.update(zip(keys, run_scenes(todo, executor, desc=desc, labels=labels)))
+
+    signature_variants = [(f"base:{p}", {p: base_values[p] * (1.0 + base_step)}, None) for p in base_parameters]
+    signature_variants += [(f"effect:{e.name}", candidate_overrides(scene, e), e) for e in effects]
+    simulate([("base", {}, seeds, None), ("base", {}, signature_seeds, None)]
+             + [(label, changes, signature_seeds, effect) for label, changes, effect in signature_variants], "diagnose")
 
     def preds(label, seed):
-        recs = [records[index[(label, k, seed)]] if (label, k, seed) in index else records[index[("base", k, seed)]]
-                for k in range(len(sims))]
-        return predictions(sims, recs)
+        return predictions(sims, [records.get((label, k, seed), records[("base", k, seed)]) for k in range(len(sims))])
 
     def mean_preds(label, seed_list):
         per_seed = [preds(label, seed) for seed in seed_list]
@@ -568,10 +621,23 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
         signatures[e.name], signature_log, deviations = change(f"effect:{e.name}")
         cands.append(Candidate(e.name, signature_log, coefficient_bounds(e), tuple(e.shows_in), e.meaning, deviations))
     terms = noise_terms(stats_blocks, base_log if len(seeds) >= 2 else None)
-    report = linear_diagnosis(stats_blocks, residual_log, base_columns_log, cands, alpha=alpha, ambiguity_chi2=ambiguity_chi2,
-                              designs_present=designs_present(list(targets)), variance_terms=terms,
-                              raw=RawView(blocks, residual, base_columns, signatures))
+
+    def linear(candidates: Sequence[Candidate]) -> dict:
+        return linear_diagnosis(stats_blocks, residual_log, base_columns_log, candidates, alpha=alpha, ambiguity_chi2=ambiguity_chi2,
+                                designs_present=designs_present(list(targets)), variance_terms=terms,
+                                raw=RawView(blocks, residual, base_columns, signatures))
+
     by_name = {e.name: e for e in effects}
+    report = linear(cands)
+
+    def remeasure(name: str, coefficient: float) -> Candidate:
+        label = f"effect:{name}@{coefficient:.6g}"
+        effect = by_name[name]
+        simulate([(label, candidate_overrides(scene, effect, coefficient), signature_seeds, effect)], "diagnose: refine")
+        signatures[name], signature_log, deviations = change(label, coefficient)
+        return next(dataclasses.replace(c, signature=signature_log, seed_deviations=deviations) for c in cands if c.name == name)
+
+    report = refine_best_candidate(report, cands, linear, remeasure)
     for row in report["candidates"]:
         e = by_name[row["effect"]]
         row["expected_strength"] = e.null + row["coefficient"] * (e.probe - e.null)
@@ -579,7 +645,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
         row["unit"] = e.unit
         row["declared_regimes"] = list(e.regimes)
         row["conditions"] = e.conditions
-    inertial = [records[i]["summary"].get("inertial_number_elastic", math.nan) for key, i in index.items() if key[0] == "base"]
+    inertial = [record["summary"].get("inertial_number_elastic", math.nan) for key, record in records.items() if key[0] == "base"]
     report["model_inertial_number"] = float(np.nanmedian(inertial)) if np.isfinite(inertial).any() else math.nan
     report["verdict"]["text"] += loading_note(report["verdict"], report["model_inertial_number"])
     report["scene"] = scene.source
@@ -589,7 +655,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     report["tests"] = [{"id": t.test_id, "replicates": t.replicate_ids, "kind": t.kind, "conditions": t.conditions,
                         "regimes": t.regimes.summary() if t.regimes else {}} for t in sims]
     report["not_compared"] = {"missing_in_simulation": missing, "skipped": skipped_tests(list(targets))}
-    report["simulations"] = len(scenes)
+    report["simulations"] = len(records)
     report["noise"] = sorted({f"{b.test_id}.{b.quantity}: {b.noise_source}" for b in blocks})
     report["statistics_units"] = (f"log: g(v) = asinh(v / (2 s0)), s0 = {LOG_FLOOR_FRACTION:g} of each block's scale "
                                   "(t, t^2 drop and segments on relative errors; error tables in the quantities' units)")
