@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded_coefficient, drop_p_value, linear_diagnosis,
-                                   needs_refinement, refine_best_candidate,
-                                   orthonormal_basis, project_out, signature_reliability)
+from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded_coefficient, drop_p_value, format_report,
+                                   linear_diagnosis, needs_refinement, orthonormal_basis, project_out,
+                                   refine_best_candidate, signature_reliability)
 from aerowarp.fit.error_measures import overall_error
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
@@ -347,6 +347,7 @@ def test_an_unexplained_verdict_is_rechecked_with_the_signature_measured_where_t
         if refined["refinements"]:
             step = refined["refinements"][0]
             assert step["effect"] == "densify" and step["from_probe_strengths"] == 1.0 and step["to_probe_strengths"] > 3
+            assert "re-checked: densify re-measured at" in format_report(refined)
     assert before.count("unexplained") == 12
     assert after.count("densify") >= 9
 

@@ -30,3 +30,25 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
                             "median_error_drop_with_observables", "within_noise_after_add_effect", "false_positive_rate",
                             "outside"}
     assert all(c["noise_level"] > 0 for c in cases if "error_after" in c)
+
+
+@pytest.mark.slow
+def test_the_outside_effects_right_regime_is_one_of_the_designs_regimes(tmp_path):
+    """The regime the benchmark expects the outside effect to be reported in: the most significant segment of its
+    noise-free signature under the design's noise (here 2 model seeds and 3 replicates, CI size)."""
+    from aerowarp.effects.base import REGIMES
+    from aerowarp.fit.cache import RunCache
+    from aerowarp.fit.executor import Executor
+    from aerowarp.fit.selftest import _register_outside, model_scene, outside_regime
+    _register_outside()
+    with Executor(backend="serial", cache=RunCache(tmp_path / "cache"), progress=False) as executor:
+        regime = outside_regime(model_scene(), executor, tmp_path, 0.9, model_seeds=2, replicates=3)
+    assert regime in REGIMES
+
+
+def test_the_cli_defaults_are_the_designs():
+    from aerowarp.cli import selftest_cmd
+    from aerowarp.fit import selftest
+    assert selftest_cmd.DEFAULT_REPLICATES == selftest.REPLICATES
+    assert selftest_cmd.DEFAULT_MODEL_SEEDS == selftest.MODEL_SEEDS
+    assert selftest_cmd.DEFAULT_OBSERVED.split(",") == list(selftest.OBSERVED)

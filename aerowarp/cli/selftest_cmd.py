@@ -1,9 +1,14 @@
-"""``aerowarp selftest-diagnosis``: the hidden-effect proof (benchmarks/hidden_effects.py runs the full size)."""
+"""``aerowarp selftest-diagnosis``: the hidden-effect proof (benchmarks/hidden_effects.py runs it at full size)."""
 
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
+
+DEFAULT_REPLICATES = 10   # aerowarp.fit.selftest.REPLICATES (kept literal: the CLI does not import the fit stack at start-up)
+DEFAULT_MODEL_SEEDS = 8   # aerowarp.fit.selftest.MODEL_SEEDS
+DEFAULT_OBSERVED = "lateral_strain,broken_bond_fraction"   # aerowarp.fit.selftest.OBSERVED
 
 
 def register(subparsers) -> None:
@@ -17,6 +22,17 @@ def register(subparsers) -> None:
     parser.add_argument("--outside", type=int, default=1, help="outside-library cases (default 1)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the case draw")
     parser.add_argument("--effects", default=None, metavar="NAME,NAME", help="only these hidden effects")
+    parser.add_argument("--replicates", type=int, default=DEFAULT_REPLICATES,
+                        help=f"replicate specimens per synthetic test (default {DEFAULT_REPLICATES})")
+    parser.add_argument("--model-seeds", type=int, default=DEFAULT_MODEL_SEEDS,
+                        help=f"model structure seeds in the diagnosis (default {DEFAULT_MODEL_SEEDS})")
+    parser.add_argument("--particles", type=int, default=None,
+                        help="specimen size [balls] (default: the CI model's 300; the box scales to keep the solid fraction)")
+    parser.add_argument("--speed", type=float, default=None, help="platen speed [m/s] instead of the CI model's platen step")
+    parser.add_argument("--mass-scaling", action="store_true", help="PFC density scaling of the light balls")
+    parser.add_argument("--observables", default=DEFAULT_OBSERVED, metavar="NAME,NAME",
+                        help="observables beside the stress in the synthetic curves ('' for stress only)")
+    parser.add_argument("--cache", type=Path, default=None, help="run-cache folder kept between invocations")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--executor", choices=("auto", "serial", "local"), default="auto")
@@ -24,13 +40,18 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..fit.selftest import run_selftest
+    from ..fit.selftest import ci_scene, run_selftest
     effects = [e.strip() for e in args.effects.split(",")] if args.effects else None
-    out = run_selftest(args.per_effect, args.null, args.outside, args.seed, effects, args.workers, args.executor)
+    out = run_selftest(args.per_effect, args.null, args.outside, args.seed, effects, args.workers, args.executor,
+                       cache_folder=args.cache, model_seeds=args.model_seeds, replicates=args.replicates,
+                       scene_raw=ci_scene(args.particles, args.speed, args.mass_scaling),
+                       observed=tuple(o.strip() for o in args.observables.split(",") if o.strip()))
     for r in out["cases"]:
-        print(f"case {r['case']:2d} hidden={r['hidden'] or 'none':<26} verdict={r['verdict']:<11} named={r['named'] or '-':<26} "
-              f"{'OK ' if r['correct'] else 'BAD'} drop={r.get('error_drop', float('nan')):.2f}")
+        print(f"case {r['case']:2d} hidden={r['hidden'] or 'none':<26} strength={r['strength']:<8.3g} verdict={r['verdict']:<11} "
+              f"named={r['named'] or '-':<26} {'OK ' if r['correct'] else 'BAD'} drop={r.get('error_drop', float('nan')):.2f} "
+              f"top={r['top_candidates'][:2]}")
     print(json.dumps(out["summary"], indent=2))
+    print(f"{out['seconds']:.0f} s", file=sys.stderr)
     if args.json:
         args.json.write_text(json.dumps(out, indent=2, default=str) + "\n")
     return 0

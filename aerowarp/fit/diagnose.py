@@ -697,5 +697,8 @@ def format_report(report: dict) -> str:
                 lines.append(f"    to tell {sep['effects'][0]} from {sep['effects'][1]}: {sep['separating_tests'][0]}")
     if report.get("already_in_scene"):
         lines.append(f"  already in the scene (not candidates): {', '.join(report['already_in_scene'])}")
+    for step in report.get("refinements", []):
+        lines.append(f"  re-checked: {step['effect']} re-measured at {step['to_probe_strengths']:.3g} probe strengths "
+                     f"(from {step['from_probe_strengths']:.3g}); the verdict before: {step['verdict_before']}")
     lines += ["", f"Verdict: {report['verdict']['text']}"]
     return "\n".join(lines)

@@ -9,7 +9,7 @@ model (same scene, its own structure seed, no effect) is then diagnosed against 
 effect is named it is added (fitted) and the error before and after is recorded. An effect outside the
 library (``outside_ks_softening``: the ball shear stiffness ks falls; registered only to make data) checks
 that a mechanism no candidate has is reported as an unexplained residual, in the regime where its own
-signature (after projecting out the base parameters) is largest.
+noise-free signature (after projecting out the base parameters) is most significant under the design's noise.
 
 Because the model's simulations (base, sensitivities, signatures) do not depend on the data, they are
 computed once and shared by every case through the run cache.
@@ -245,33 +245,43 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
     return out
 
 
-def outside_regime(scene, executor, folder: Path, observed: tuple[str, ...] = OBSERVED) -> str | None:
-    """The regime where the outside effect's signature, base parameters projected out, is largest (the 'right' regime)."""
-    from .compare import load_targets, predictions, run_scenes, scenes_for_targets
-    from .diagnose import DEFAULT_BASE_PARAMETERS, DEFAULT_BASE_STEP, _get_path
+def outside_regime(scene, executor, folder: Path, strength: float, observed: tuple[str, ...] = OBSERVED,
+                   model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES) -> str | None:
+    """The 'right' regime of the outside effect at ``strength``: the regime of the most significant (test, regime)
+    segment of its noise-free signature, as the diagnosis would test it.
+
+    The signature is the mean over the diagnosis's ``model_seeds`` signature seeds of the change of g (the log
+    statistic), the base re-tune projected out, each segment shape t-tested with this design's noise: the
+    ``replicates`` specimens of a reference null dataset and the model seeds' own scatter
+    (:func:`aerowarp.fit.diagnose.noise_terms`). Measured so, a shift that the specimens' correlated scatter
+    makes ambiguous weighs less than in a sum of squares over the data's own 2 % noise."""
+    from .compare import load_targets, model_seeds_of, predictions, run_scenes, scenes_for_targets
+    from .diagnose import (DEFAULT_BASE_PARAMETERS, DEFAULT_BASE_STEP, NoiseEstimate, _get_path, log_block, log_floor,
+                           log_transform, noise_terms, orthonormal_basis, residual_segments)
     from .residuals import Whitener
     case = Case(-1, None, 0.0, data_seed=999)
-    targets = load_targets(write_dataset(folder / "outside_reference", case, scene, executor, observed=observed))
+    targets = load_targets(write_dataset(folder / "outside_reference", case, scene, executor, replicates=replicates,
+                                         observed=observed))
     sims = [t for t in targets if t.blocks]
+    seeds = [seed + model_seeds for seed in model_seeds_of(scene, model_seeds)]   # diagnose's signature seeds
     variants = [{}] + [{p: _get_path(scene, p) * (1 + DEFAULT_BASE_STEP)} for p in DEFAULT_BASE_PARAMETERS]
-    variants.append({f"effects.{OUTSIDE}.softening": outside_effect().probe})
-    preds = []
-    for changes in variants:
-        records = run_scenes(scenes_for_targets(scene, sims, changes), executor, desc="outside signature")
-        preds.append(predictions(sims, records))
-    blocks = [b for t in sims for b in t.blocks]
+    variants.append({f"effects.{OUTSIDE}.softening": strength})
+    jobs = [scenes_for_targets(scene, sims, changes | {"structure.seed": seed}) for seed in seeds for changes in variants]
+    records = run_scenes([one for job in jobs for one in job], executor, desc="outside signature")
+    blocks = [log_block(b) for t in sims for b in t.blocks]
+    floors = [log_floor(b) for t in sims for b in t.blocks]
+    per_run = [predictions(sims, records[k * len(sims):(k + 1) * len(sims)]) for k in range(len(jobs))]
+    logs = [[log_transform(np.nan_to_num(v), f) for v, f in zip(pred, floors)] for pred in per_run]
+    by_seed = [logs[k * len(variants):(k + 1) * len(variants)] for k in range(len(seeds))]
+
+    def mean_change(j):
+        return [np.mean([seed[j][b] - seed[0][b] for seed in by_seed], axis=0) for b in range(len(blocks))]
+
     whiten = Whitener(blocks)
-    columns = [[q - b for q, b in zip(p, preds[0])] for p in preds[1:-1]]
-    signature = [q - b for q, b in zip(preds[-1], preds[0])]
-    # what the base re-tune absorbs (least squares in the whitened space), removed in raw units block by block
-    delta = np.linalg.lstsq(whiten.matrix(columns), whiten(signature), rcond=None)[0]
-    removed = [s - sum(d * column[k] for d, column in zip(delta, columns)) for k, s in enumerate(signature)]
-    totals: dict[str, float] = {}
-    for block, r in zip(blocks, removed):
-        for label in np.unique(block.labels):
-            mask = block.labels == label
-            totals[str(label)] = totals.get(str(label), 0.0) + float(np.sum((r[mask] / block.sigma[mask]) ** 2))
-    return max(totals, key=totals.get) if totals else None
+    basis = orthonormal_basis(whiten.matrix([mean_change(j) for j in range(1, len(variants) - 1)]))
+    noise = NoiseEstimate(whiten, blocks, noise_terms(blocks, [seed[0] for seed in by_seed]))
+    segments = residual_segments(blocks, whiten, basis, whiten(mean_change(len(variants) - 1)), noise)
+    return segments[0]["regime"] if segments else None
 
 
 def summarize(results: list[dict], right_regime: str | None = None) -> dict:
@@ -323,5 +333,7 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
                 if progress:
                     r = results[-1]
                     print(f"case {r['case']}: hidden {r['hidden']}, {r['verdict_text']}, drop {r.get('error_drop')}", file=sys.stderr, flush=True)
-            right = outside_regime(scene, executor, base, observed) if outside else None
+            outside_cases = [case for case in cases if case.effect == OUTSIDE]
+            right = (outside_regime(scene, executor, base, outside_cases[0].strength, observed, model_seeds, replicates)
+                     if outside_cases else None)
     return {"cases": results, "summary": summarize(results, right), "seconds": time.perf_counter() - started}
