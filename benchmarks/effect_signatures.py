@@ -98,28 +98,28 @@ def main() -> int:
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
 
-    selftest._register_outside()
-    if args.scene is not None:
-        from aerowarp.scene import load_scene
-        scene = load_scene(args.scene, {"protocol.platen_speed_m_s": args.speed} if args.speed else None)
-    else:
-        scene = selftest.model_scene(selftest.ci_scene(args.particles, args.speed, args.mass_scaling))
-    scene = scene.with_overrides(parse_set(args.set)) if args.set else scene
-    extra = [vary_variant(item) for item in args.vary or ()]
-    effects = [e for e in list_effects()]
-    variants = ([("base", {})] + [(e.name, {f"effects.{e.name}.{e.strength}": e.probe}) for e in effects] + extra)
-    names = [e.name for e in effects] + [name for name, _ in extra]
-    seeds = [101 + k for k in range(args.seeds)]
-    design = ([{"id": "flexure", "overrides": flexure_overrides(scene) | {"protocol.target_strain": 0.06}}]
-              if args.flexure else [dict(t, overrides=selftest._test_overrides(t)) for t in selftest.DESIGN])
-    keys, scenes = [], []
-    for seed in seeds:
-        for name, change in variants:
-            for test in design:
-                keys.append((seed, name, test["id"]))
-                scenes.append(scene.with_overrides(change | test["overrides"] | {"structure.seed": seed}))
-    with Executor(backend=args.executor, workers=args.workers, cache=RunCache(args.cache) if args.cache else None) as executor:
-        records = dict(zip(keys, run_scenes(scenes, executor, desc="signatures")))
+    with selftest.outside_registered():   # the outside effect is a row of the table too
+        if args.scene is not None:
+            from aerowarp.scene import load_scene
+            scene = load_scene(args.scene, {"protocol.platen_speed_m_s": args.speed} if args.speed else None)
+        else:
+            scene = selftest.model_scene(selftest.ci_scene(args.particles, args.speed, args.mass_scaling))
+        scene = scene.with_overrides(parse_set(args.set)) if args.set else scene
+        extra = [vary_variant(item) for item in args.vary or ()]
+        effects = [e for e in list_effects()]
+        variants = ([("base", {})] + [(e.name, {f"effects.{e.name}.{e.strength}": e.probe}) for e in effects] + extra)
+        names = [e.name for e in effects] + [name for name, _ in extra]
+        seeds = [101 + k for k in range(args.seeds)]
+        design = ([{"id": "flexure", "overrides": flexure_overrides(scene) | {"protocol.target_strain": 0.06}}]
+                  if args.flexure else [dict(t, overrides=selftest._test_overrides(t)) for t in selftest.DESIGN])
+        keys, scenes = [], []
+        for seed in seeds:
+            for name, change in variants:
+                for test in design:
+                    keys.append((seed, name, test["id"]))
+                    scenes.append(scene.with_overrides(change | test["overrides"] | {"structure.seed": seed}))
+        with Executor(backend=args.executor, workers=args.workers, cache=RunCache(args.cache) if args.cache else None) as executor:
+            records = dict(zip(keys, run_scenes(scenes, executor, desc="signatures")))
 
     table: dict[str, dict[str, dict[str, float]]] = {}
     inertial = {}

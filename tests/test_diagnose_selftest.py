@@ -39,11 +39,12 @@ def test_the_outside_effects_right_regime_is_one_of_the_designs_regimes(tmp_path
     from aerowarp.effects.base import REGIMES
     from aerowarp.fit.cache import RunCache
     from aerowarp.fit.executor import Executor
-    from aerowarp.fit.selftest import _register_outside, model_scene, outside_regime
-    _register_outside()
-    with Executor(backend="serial", cache=RunCache(tmp_path / "cache"), progress=False) as executor:
+    from aerowarp.effects.base import list_effects
+    from aerowarp.fit.selftest import OUTSIDE, model_scene, outside_regime, outside_registered
+    with outside_registered(), Executor(backend="serial", cache=RunCache(tmp_path / "cache"), progress=False) as executor:
         regime = outside_regime(model_scene(), executor, tmp_path, 0.9, model_seeds=2, replicates=3)
     assert regime in REGIMES
+    assert OUTSIDE not in [e.name for e in list_effects()]   # registered only while the self-test runs
 
 
 def test_the_cli_defaults_are_the_designs():

@@ -11,8 +11,7 @@ import dataclasses
 
 from ..config import param
 from ..effects.base import Effect, register_effect, set_material
-
-OUTSIDE = "outside_ks_softening"
+from .selftest import OUTSIDE
 
 
 @dataclasses.dataclass(frozen=True)

@@ -17,6 +17,7 @@ computed once and shared by every case through the run cache.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import sys
@@ -58,7 +59,9 @@ THESIS_STRENGTHS = {
 }
 """Hidden strengths (log-uniform in [lo, hi], absolute) for the effects the thesis measured: its value
 within a factor ~1.5 either way (docs/effects.md, "Hidden-effect benchmark")."""
-from .outside_effect import OUTSIDE
+OUTSIDE = "outside_ks_softening"
+"""The effect outside the library (:mod:`aerowarp.fit.outside_effect`); importing that module registers it, so this
+module names it without importing it: the library's candidates stay the built-in ones until a self-test runs."""
 
 
 def outside_effect() -> Effect:
@@ -67,14 +70,26 @@ def outside_effect() -> Effect:
     return module.OUTSIDE_EFFECT
 
 
-def _register_outside() -> None:
-    """Register the outside effect here and in every worker process started later (via the plug-in variable)."""
+@contextlib.contextmanager
+def outside_registered():
+    """Register the outside effect here and in every worker process started meanwhile (via the plug-in variable), and
+    remove both on exit: outside a self-test, a diagnosis's candidates are the library's own."""
     import os
-    from ..effects.base import PLUGIN_ENV
-    modules = [m for m in os.environ.get(PLUGIN_ENV, "").split(os.pathsep) if m]
-    if "aerowarp.fit.outside_effect" not in modules:
-        os.environ[PLUGIN_ENV] = os.pathsep.join(modules + ["aerowarp.fit.outside_effect"])
+    from ..effects.base import PLUGIN_ENV, unregister_effect
+    module, before = "aerowarp.fit.outside_effect", os.environ.get(PLUGIN_ENV)
+    modules = [m for m in (before or "").split(os.pathsep) if m]
+    known = OUTSIDE in [e.name for e in list_effects()]
+    os.environ[PLUGIN_ENV] = os.pathsep.join(modules + ([] if module in modules else [module]))
     register_effect(outside_effect(), replace=True)
+    try:
+        yield
+    finally:
+        if not known:
+            unregister_effect(OUTSIDE)
+        if before is None:
+            os.environ.pop(PLUGIN_ENV, None)
+        else:
+            os.environ[PLUGIN_ENV] = before
 
 
 @dataclasses.dataclass
@@ -318,22 +333,22 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
                  scene_raw: dict | None = None, model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES,
                  observed: tuple[str, ...] = OBSERVED) -> dict:
     """The whole self-test; returns {"cases": [...], "summary": {...}, "seconds": ...}."""
-    _register_outside()
-    scene = model_scene(scene_raw)
-    cases = make_cases(n_per_effect, n_null, outside, seed, effects)
-    started = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="aerowarp-selftest-") as tmp:
-        base = Path(folder) if folder else Path(tmp)
-        cache = RunCache(cache_folder or (Path(tmp) / "cache"))
-        with Executor(backend=backend, workers=workers, cache=cache, progress=progress) as executor:
-            results = []
-            for case in cases:
-                results.append(run_case(case, scene, executor, base, model_seeds=model_seeds, replicates=replicates,
-                                        observed=observed))
-                if progress:
-                    r = results[-1]
-                    print(f"case {r['case']}: hidden {r['hidden']}, {r['verdict_text']}, drop {r.get('error_drop')}", file=sys.stderr, flush=True)
-            outside_cases = [case for case in cases if case.effect == OUTSIDE]
-            right = (outside_regime(scene, executor, base, outside_cases[0].strength, observed, model_seeds, replicates)
-                     if outside_cases else None)
+    with outside_registered():
+        scene = model_scene(scene_raw)
+        cases = make_cases(n_per_effect, n_null, outside, seed, effects)
+        started = time.perf_counter()
+        with tempfile.TemporaryDirectory(prefix="aerowarp-selftest-") as tmp:
+            base = Path(folder) if folder else Path(tmp)
+            cache = RunCache(cache_folder or (Path(tmp) / "cache"))
+            with Executor(backend=backend, workers=workers, cache=cache, progress=progress) as executor:
+                results = []
+                for case in cases:
+                    results.append(run_case(case, scene, executor, base, model_seeds=model_seeds, replicates=replicates,
+                                            observed=observed))
+                    if progress:
+                        r = results[-1]
+                        print(f"case {r['case']}: hidden {r['hidden']}, {r['verdict_text']}, drop {r.get('error_drop')}", file=sys.stderr, flush=True)
+                outside_cases = [case for case in cases if case.effect == OUTSIDE]
+                right = (outside_regime(scene, executor, base, outside_cases[0].strength, observed, model_seeds, replicates)
+                         if outside_cases else None)
     return {"cases": results, "summary": summarize(results, right), "seconds": time.perf_counter() - started}
