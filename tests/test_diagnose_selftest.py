@@ -7,7 +7,12 @@ cases are in benchmarks/README.md (benchmarks/hidden_effects.py).
 
 import pytest
 
-from aerowarp.fit.selftest import run_selftest, summarize
+from aerowarp.cli import selftest_cmd
+from aerowarp.effects.base import REGIMES, list_effects
+from aerowarp.fit import selftest
+from aerowarp.fit.cache import RunCache
+from aerowarp.fit.executor import Executor
+from aerowarp.fit.selftest import OUTSIDE, model_scene, outside_regime, outside_registered, run_selftest, summarize
 
 
 @pytest.mark.slow
@@ -36,11 +41,6 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
 def test_the_outside_effects_right_regime_is_one_of_the_designs_regimes(tmp_path):
     """The regime the benchmark expects the outside effect to be reported in: the most significant segment of its
     noise-free signature under the design's noise (here 2 model seeds and 3 replicates, CI size)."""
-    from aerowarp.effects.base import REGIMES
-    from aerowarp.fit.cache import RunCache
-    from aerowarp.fit.executor import Executor
-    from aerowarp.effects.base import list_effects
-    from aerowarp.fit.selftest import OUTSIDE, model_scene, outside_regime, outside_registered
     with outside_registered(), Executor(backend="serial", cache=RunCache(tmp_path / "cache"), progress=False) as executor:
         regime = outside_regime(model_scene(), executor, tmp_path, 0.9, model_seeds=2, replicates=3)
     assert regime in REGIMES
@@ -48,8 +48,6 @@ def test_the_outside_effects_right_regime_is_one_of_the_designs_regimes(tmp_path
 
 
 def test_the_cli_defaults_are_the_designs():
-    from aerowarp.cli import selftest_cmd
-    from aerowarp.fit import selftest
     assert selftest_cmd.DEFAULT_REPLICATES == selftest.REPLICATES
     assert selftest_cmd.DEFAULT_MODEL_SEEDS == selftest.MODEL_SEEDS
     assert selftest_cmd.DEFAULT_OBSERVED.split(",") == list(selftest.OBSERVED)
