@@ -12,7 +12,8 @@ from aerowarp.effects.base import REGIMES, list_effects
 from aerowarp.fit import selftest
 from aerowarp.fit.cache import RunCache
 from aerowarp.fit.executor import Executor
-from aerowarp.fit.selftest import OUTSIDE, model_scene, outside_regime, outside_registered, run_selftest, summarize
+from aerowarp.fit.selftest import (OUTSIDE, UNIFORM_PARTICLES, hidden_overrides, make_cases, model_scene, outside_regimes,
+                                   outside_registered, run_selftest, summarize)
 
 
 @pytest.mark.slow
@@ -38,12 +39,13 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
 
 
 @pytest.mark.slow
-def test_the_outside_effects_right_regime_is_one_of_the_designs_regimes(tmp_path):
-    """The regime the benchmark expects the outside effect to be reported in: the most significant segment of its
-    noise-free signature under the design's noise (here 2 model seeds and 3 replicates, CI size)."""
+def test_the_outside_effects_right_regimes_are_the_designs_regimes(tmp_path):
+    """The regimes the benchmark accepts the outside effect to be reported in: those with a significant segment of its
+    noise-free signature under the design's noise, or the most significant one (here 2 model seeds, 3 replicates)."""
     with outside_registered(), Executor(backend="serial", cache=RunCache(tmp_path / "cache"), progress=False) as executor:
-        regime = outside_regime(model_scene(), executor, tmp_path, 0.9, model_seeds=2, replicates=3)
-    assert regime in REGIMES
+        regimes = outside_regimes(model_scene(), executor, tmp_path, hidden_overrides(model_scene(), OUTSIDE, 0.9),
+                                  model_seeds=2, replicates=3)
+    assert regimes and set(regimes) <= set(REGIMES)
     assert OUTSIDE not in [e.name for e in list_effects()]   # registered only while the self-test runs
 
 
@@ -51,3 +53,14 @@ def test_the_cli_defaults_are_the_designs():
     assert selftest_cmd.DEFAULT_REPLICATES == selftest.REPLICATES
     assert selftest_cmd.DEFAULT_MODEL_SEEDS == selftest.MODEL_SEEDS
     assert selftest_cmd.DEFAULT_OBSERVED.split(",") == list(selftest.OBSERVED)
+
+
+def test_the_outside_mechanisms_alternate_and_change_what_they_name():
+    cases = make_cases(n_per_effect=0, n_null=1, outside=3)
+    assert [c.effect for c in cases] == [None, OUTSIDE, UNIFORM_PARTICLES, OUTSIDE]
+    assert all(0.0 < c.strength <= 0.9 for c in cases[1:])
+    scene = model_scene()
+    assert hidden_overrides(scene, None, 0.0) == {}
+    assert hidden_overrides(scene, OUTSIDE, 0.5) == {f"effects.{OUTSIDE}.softening": 0.5}
+    narrowed = hidden_overrides(scene, UNIFORM_PARTICLES, 0.6)["structure.radius_std_m"]
+    assert narrowed == pytest.approx(0.4 * scene.structure.radius_std_m)

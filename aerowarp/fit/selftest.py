@@ -9,7 +9,7 @@ model (same scene, its own structure seed, no effect) is then diagnosed against 
 effect is named it is added (fitted) and the error before and after is recorded. An effect outside the
 library (``outside_ks_softening``: the ball shear stiffness ks falls; registered only to make data) checks
 that a mechanism no candidate has is reported as an unexplained residual, in the regime where its own
-noise-free signature (after projecting out the base parameters) is most significant under the design's noise.
+noise-free signature (after projecting out the base parameters) is significant under the design's noise.
 
 Because the model's simulations (base, sensitivities, signatures) do not depend on the data, they are
 computed once and shared by every case through the run cache.
@@ -62,6 +62,14 @@ within a factor ~1.5 either way (docs/effects.md, "Hidden-effect benchmark")."""
 OUTSIDE = "outside_ks_softening"
 """The effect outside the library (:mod:`aerowarp.fit.outside_effect`); importing that module registers it, so this
 module names it without importing it: the library's candidates stay the built-in ones until a self-test runs."""
+UNIFORM_PARTICLES = "outside_uniform_particles"
+"""A second mechanism outside the library, in the structure rather than the laws: the primary particles are more
+uniform than the model's (``structure.radius_std_m`` x (1 - strength)). An effect cannot regenerate the DLCA
+structure, so the data are made with that scene change directly (:func:`hidden_overrides`)."""
+UNIFORM_PARTICLES_PROBE = 0.6
+"""Probe strength [1] of :data:`UNIFORM_PARTICLES` (the radius spread x 0.4), for the hidden-strength draw."""
+OUTSIDE_MECHANISMS = (OUTSIDE, UNIFORM_PARTICLES)
+"""The mechanisms outside the library, in the order ``--outside N`` cycles through them."""
 
 
 def outside_effect() -> Effect:
@@ -107,16 +115,14 @@ def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: i
     rng = np.random.default_rng(seed)
     cases = []
     names = [e.name for e in list_effects() if e.name != OUTSIDE] if effects is None else list(effects)
-    plan = [n for n in names for _ in range(n_per_effect)] + [None] * n_null + [OUTSIDE] * outside
+    plan = ([n for n in names for _ in range(n_per_effect)] + [None] * n_null
+            + [OUTSIDE_MECHANISMS[j % len(OUTSIDE_MECHANISMS)] for j in range(outside)])
     for k, name in enumerate(plan):
         strength = 0.0
         if name is not None:
-            effect = get_effect(name) if name != OUTSIDE else outside_effect()
+            null, probe, lo, hi = _strength_range(name)
             u = math.exp(rng.uniform(*np.log(STRENGTH_RANGE)))
-            lo, hi = effect.strength_bounds
-            if effect.strength_field.metadata.get("lt") is not None:   # benchmark policy: at most 90 % of the way to an open bound
-                hi = effect.null + 0.9 * (hi - effect.null)
-            strength = effect.null + u * (effect.probe - effect.null)
+            strength = null + u * (probe - null)
             if name in THESIS_STRENGTHS:   # the same draw, mapped log-uniformly onto the thesis's range
                 a, b = THESIS_STRENGTHS[name]
                 fraction = math.log(u / STRENGTH_RANGE[0]) / math.log(STRENGTH_RANGE[1] / STRENGTH_RANGE[0])
@@ -126,6 +132,31 @@ def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: i
                 strength = min(strength, 0.6)   # keep most of a small, nearly loop-free specimen
         cases.append(Case(k, name, strength, data_seed=1000 + 17 * k))
     return cases
+
+
+def _strength_range(name: str) -> tuple[float, float, float, float]:
+    """(null, probe, lowest, highest) strength the benchmark draws for a hidden mechanism: its parameter's bounds, at
+    most 90 % of the way to an open bound (benchmark policy)."""
+    if name == UNIFORM_PARTICLES:
+        return 0.0, UNIFORM_PARTICLES_PROBE, 0.0, 0.9
+    effect = _hidden_effect(name)
+    lo, hi = effect.strength_bounds
+    if effect.strength_field.metadata.get("lt") is not None:
+        hi = effect.null + 0.9 * (hi - effect.null)
+    return effect.null, effect.probe, lo, hi
+
+
+def hidden_overrides(scene, name: str | None, strength: float) -> dict:
+    """The scene changes [SI] that switch the hidden mechanism ``name`` on at ``strength`` (none for a null case)."""
+    if name is None:
+        return {}
+    if name == UNIFORM_PARTICLES:
+        return {"structure.radius_std_m": float(scene.structure.radius_std_m) * (1.0 - strength)}
+    return {f"effects.{name}.{_hidden_effect(name).strength}": strength}
+
+
+def _hidden_effect(name: str) -> Effect:
+    return outside_effect() if name == OUTSIDE else get_effect(name)
 
 
 def model_scene(raw: dict | None = None):
@@ -181,7 +212,7 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
     from .compare import run_scenes
     from .residuals import path_coordinate
     folder.mkdir(parents=True, exist_ok=True)
-    hidden = {} if case.effect is None else {f"effects.{case.effect}.{_strength_name(case.effect)}": case.strength}
+    hidden = hidden_overrides(scene, case.effect, case.strength)
     scenes, names = [], []
     for test in DESIGN:
         for r in range(replicates):
@@ -214,10 +245,6 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
     return path
 
 
-def _strength_name(name: str) -> str:
-    return (outside_effect() if name == OUTSIDE else get_effect(name)).strength
-
-
 def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
              replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED) -> dict:
     """Make the case's data, diagnose, and add the named effect; the outcome as a dict."""
@@ -241,7 +268,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
            "not_resolvable": [c["effect"] for c in report["candidates"] if not c["resolvable"]]}
     if case.effect is None:
         out["correct"] = verdict["kind"] == "none"
-    elif case.effect == OUTSIDE:
+    elif case.effect in OUTSIDE_MECHANISMS:
         out["correct"] = verdict["kind"] != "effect"
     else:
         out["correct"] = case.effect in strict_group
@@ -260,16 +287,18 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
     return out
 
 
-def outside_regime(scene, executor, folder: Path, strength: float, observed: tuple[str, ...] = OBSERVED,
-                   model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES) -> str | None:
-    """The 'right' regime of the outside effect at ``strength``: the regime of the most significant (test, regime)
-    segment of its noise-free signature, as the diagnosis would test it.
+def outside_regimes(scene, executor, folder: Path, hidden: dict, observed: tuple[str, ...] = OBSERVED,
+                    model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES, alpha: float = 0.01) -> list[str]:
+    """The 'right' regimes of an outside mechanism (the scene changes ``hidden``, :func:`hidden_overrides`): those in
+    which its noise-free signature makes the model fail detectably, as the diagnosis would test it (a segment with
+    Bonferroni-corrected p < ``alpha``), most significant first; the most significant one alone when none is.
 
     The signature is the mean over the diagnosis's ``model_seeds`` signature seeds of the change of g (the log
     statistic), the base re-tune projected out, each segment shape t-tested with this design's noise: the
     ``replicates`` specimens of a reference null dataset and the model seeds' own scatter
     (:func:`aerowarp.fit.diagnose.noise_terms`). Measured so, a shift that the specimens' correlated scatter
-    makes ambiguous weighs less than in a sum of squares over the data's own 2 % noise."""
+    makes ambiguous weighs less than in a sum of squares over the data's own 2 % noise; and a mechanism that breaks
+    every regime (the uniform particles) has every regime right, one concentrated in one regime only that one."""
     from .compare import load_targets, model_seeds_of, predictions, run_scenes, scenes_for_targets
     from .diagnose import (DEFAULT_BASE_PARAMETERS, DEFAULT_BASE_STEP, NoiseEstimate, _get_path, log_block, log_floor,
                            log_transform, noise_terms, orthonormal_basis, residual_segments)
@@ -280,7 +309,7 @@ def outside_regime(scene, executor, folder: Path, strength: float, observed: tup
     sims = [t for t in targets if t.blocks]
     seeds = [seed + model_seeds for seed in model_seeds_of(scene, model_seeds)]   # diagnose's signature seeds
     variants = [{}] + [{p: _get_path(scene, p) * (1 + DEFAULT_BASE_STEP)} for p in DEFAULT_BASE_PARAMETERS]
-    variants.append({f"effects.{OUTSIDE}.softening": strength})
+    variants.append(dict(hidden))
     jobs = [scenes_for_targets(scene, sims, changes | {"structure.seed": seed}) for seed in seeds for changes in variants]
     records = run_scenes([one for job in jobs for one in job], executor, desc="outside signature")
     blocks = [log_block(b) for t in sims for b in t.blocks]
@@ -296,14 +325,17 @@ def outside_regime(scene, executor, folder: Path, strength: float, observed: tup
     basis = orthonormal_basis(whiten.matrix([mean_change(j) for j in range(1, len(variants) - 1)]))
     noise = NoiseEstimate(whiten, blocks, noise_terms(blocks, [seed[0] for seed in by_seed]))
     segments = residual_segments(blocks, whiten, basis, whiten(mean_change(len(variants) - 1)), noise)
-    return segments[0]["regime"] if segments else None
+    significant = list(dict.fromkeys(row["regime"] for row in segments if row["p_corrected"] < alpha))
+    return significant or [row["regime"] for row in segments[:1]]
 
 
-def summarize(results: list[dict], right_regime: str | None = None) -> dict:
-    """Top-1 accuracy, median error drop, false-positive rate and the outside-effect outcome."""
-    effect_cases = [r for r in results if r["hidden"] not in (None, OUTSIDE)]
+def summarize(results: list[dict], right_regimes: dict[int, list[str]] | None = None) -> dict:
+    """Top-1 accuracy, median error drop, false-positive rate and the outside mechanisms' outcomes (``right_regimes``:
+    {case index: :func:`outside_regimes`})."""
+    effect_cases = [r for r in results if r["hidden"] is not None and r["hidden"] not in OUTSIDE_MECHANISMS]
     null_cases = [r for r in results if r["hidden"] is None]
-    outside_cases = [r for r in results if r["hidden"] == OUTSIDE]
+    outside_cases = [r for r in results if r["hidden"] in OUTSIDE_MECHANISMS]
+    right_regimes = right_regimes or {}
     named = [r for r in effect_cases if "error_drop" in r and r["correct"]]
     drops = [r["error_drop"] for r in named]
     drops_all = [r["error_drop_with_observables"] for r in named]
@@ -322,8 +354,10 @@ def summarize(results: list[dict], right_regime: str | None = None) -> dict:
         "median_error_drop_with_observables": float(np.median(drops_all)) if drops_all else None,
         "within_noise_after_add_effect": float(np.mean([r["error_after"] <= r["noise_level"] for r in named])) if named else None,
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
-        "outside": [{"verdict": r["verdict"], "regime": r["regime"], "right_regime": right_regime,
-                     "correct": r["verdict"] == "unexplained" and (right_regime is None or r["regime"] == right_regime)}
+        "outside": [{"mechanism": r["hidden"], "verdict": r["verdict"], "regime": r["regime"],
+                     "right_regimes": right_regimes.get(r["case"]),
+                     "correct": r["verdict"] == "unexplained" and (not right_regimes.get(r["case"])
+                                                                   or r["regime"] in right_regimes[r["case"]])}
                     for r in outside_cases],
     }
 
@@ -348,7 +382,7 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
                     if progress:
                         r = results[-1]
                         print(f"case {r['case']}: hidden {r['hidden']}, {r['verdict_text']}, drop {r.get('error_drop')}", file=sys.stderr, flush=True)
-                outside_cases = [case for case in cases if case.effect == OUTSIDE]
-                right = (outside_regime(scene, executor, base, outside_cases[0].strength, observed, model_seeds, replicates)
-                         if outside_cases else None)
+                right = {case.index: outside_regimes(scene, executor, base, hidden_overrides(scene, case.effect, case.strength),
+                                                     observed, model_seeds, replicates)
+                         for case in cases if case.effect in OUTSIDE_MECHANISMS}
     return {"cases": results, "summary": summarize(results, right), "seconds": time.perf_counter() - started}
