@@ -12,8 +12,8 @@ from aerowarp.effects.base import REGIMES, list_effects
 from aerowarp.fit import selftest
 from aerowarp.fit.cache import RunCache
 from aerowarp.fit.executor import Executor
-from aerowarp.fit.selftest import (OUTSIDE, UNIFORM_PARTICLES, hidden_overrides, make_cases, model_scene, outside_regimes,
-                                   outside_registered, run_selftest, summarize)
+from aerowarp.fit.selftest import (OUTSIDE, UNIFORM_PARTICLES, hidden_overrides, make_cases, model_scene, outside_signature,
+                                   outside_registered, right_regimes, run_selftest, summarize)
 
 
 @pytest.mark.slow
@@ -43,9 +43,11 @@ def test_the_outside_effects_right_regimes_are_the_designs_regimes(tmp_path):
     """The regimes the benchmark accepts the outside effect to be reported in: those with a significant segment of its
     noise-free signature under the design's noise, or the most significant one (here 2 model seeds, 3 replicates)."""
     with outside_registered(), Executor(backend="serial", cache=RunCache(tmp_path / "cache"), progress=False) as executor:
-        regimes = outside_regimes(model_scene(), executor, tmp_path, hidden_overrides(model_scene(), OUTSIDE, 0.9),
-                                  model_seeds=2, replicates=3)
-    assert regimes and set(regimes) <= set(REGIMES)
+        signature = outside_signature(model_scene(), executor, tmp_path, hidden_overrides(model_scene(), OUTSIDE, 0.9),
+                                      model_seeds=2, replicates=3)
+    assert signature and len({row["regime"] for row in signature}) == len(signature) <= len(REGIMES)
+    assert [row["p_corrected"] for row in signature] == sorted(row["p_corrected"] for row in signature)
+    assert right_regimes(signature) and set(right_regimes(signature)) <= set(REGIMES)
     assert OUTSIDE not in [e.name for e in list_effects()]   # registered only while the self-test runs
 
 
@@ -64,3 +66,14 @@ def test_the_outside_mechanisms_alternate_and_change_what_they_name():
     assert hidden_overrides(scene, OUTSIDE, 0.5) == {f"effects.{OUTSIDE}.softening": 0.5}
     narrowed = hidden_overrides(scene, UNIFORM_PARTICLES, 0.6)["structure.radius_std_m"]
     assert narrowed == pytest.approx(0.4 * scene.structure.radius_std_m)
+
+
+def test_the_right_regimes_are_those_an_outside_mechanism_breaks_or_else_its_most_significant():
+    rows = [{"regime": "plateau", "p_corrected": 1e-9}, {"regime": "yield", "p_corrected": 0.002},
+            {"regime": "elastic", "p_corrected": 0.4}]
+    assert right_regimes(rows) == ["plateau", "yield"]
+    assert right_regimes([dict(row, p_corrected=0.5) for row in rows]) == ["plateau"]
+    results = [{"case": 7, "hidden": OUTSIDE, "verdict": "unexplained", "regime": "yield"},
+               {"case": 8, "hidden": UNIFORM_PARTICLES, "verdict": "unexplained", "regime": "elastic"}]
+    outcome = summarize(results, {7: rows, 8: rows})["outside"]
+    assert [o["correct"] for o in outcome] == [True, False]

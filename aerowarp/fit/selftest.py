@@ -265,7 +265,8 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
            "top_candidates": [(c["effect"], round(c["t"], 1), bool(c["significant"])) for c in report["candidates"][:3]],
            "error_before": report["candidates"][0]["expected_error_before"] if report["candidates"] else None,
            "signature_reliability": {c["effect"]: c["signature_reliability"] for c in report["candidates"]},
-           "not_resolvable": [c["effect"] for c in report["candidates"] if not c["resolvable"]]}
+           "not_resolvable": [c["effect"] for c in report["candidates"] if not c["resolvable"]],
+           "refinements": [{k: v for k, v in step.items() if k != "verdict_before"} for step in report.get("refinements", [])]}
     if case.effect is None:
         out["correct"] = verdict["kind"] == "none"
     elif case.effect in OUTSIDE_MECHANISMS:
@@ -287,18 +288,17 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
     return out
 
 
-def outside_regimes(scene, executor, folder: Path, hidden: dict, observed: tuple[str, ...] = OBSERVED,
-                    model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES, alpha: float = 0.01) -> list[str]:
-    """The 'right' regimes of an outside mechanism (the scene changes ``hidden``, :func:`hidden_overrides`): those in
-    which its noise-free signature makes the model fail detectably, as the diagnosis would test it (a segment with
-    Bonferroni-corrected p < ``alpha``), most significant first; the most significant one alone when none is.
+def outside_signature(scene, executor, folder: Path, hidden: dict, observed: tuple[str, ...] = OBSERVED,
+                      model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES) -> list[dict]:
+    """Where an outside mechanism (the scene changes ``hidden``, :func:`hidden_overrides`) makes the model fail, as the
+    diagnosis would test it: per regime, the most significant (test, quantity, shape) segment of its noise-free
+    signature ({regime, test, quantity, shape, t, p_corrected}), most significant first.
 
     The signature is the mean over the diagnosis's ``model_seeds`` signature seeds of the change of g (the log
     statistic), the base re-tune projected out, each segment shape t-tested with this design's noise: the
     ``replicates`` specimens of a reference null dataset and the model seeds' own scatter
     (:func:`aerowarp.fit.diagnose.noise_terms`). Measured so, a shift that the specimens' correlated scatter
-    makes ambiguous weighs less than in a sum of squares over the data's own 2 % noise; and a mechanism that breaks
-    every regime (the uniform particles) has every regime right, one concentrated in one regime only that one."""
+    makes ambiguous weighs less than in a sum of squares over the data's own 2 % noise."""
     from .compare import load_targets, model_seeds_of, predictions, run_scenes, scenes_for_targets
     from .diagnose import (DEFAULT_BASE_PARAMETERS, DEFAULT_BASE_STEP, NoiseEstimate, _get_path, log_block, log_floor,
                            log_transform, noise_terms, orthonormal_basis, residual_segments)
@@ -325,17 +325,26 @@ def outside_regimes(scene, executor, folder: Path, hidden: dict, observed: tuple
     basis = orthonormal_basis(whiten.matrix([mean_change(j) for j in range(1, len(variants) - 1)]))
     noise = NoiseEstimate(whiten, blocks, noise_terms(blocks, [seed[0] for seed in by_seed]))
     segments = residual_segments(blocks, whiten, basis, whiten(mean_change(len(variants) - 1)), noise)
-    significant = list(dict.fromkeys(row["regime"] for row in segments if row["p_corrected"] < alpha))
-    return significant or [row["regime"] for row in segments[:1]]
+    best: dict[str, dict] = {}
+    for row in segments:   # sorted by p already
+        best.setdefault(row["regime"], {key: row[key] for key in ("regime", "test", "quantity", "shape", "t", "p_corrected")})
+    return list(best.values())
 
 
-def summarize(results: list[dict], right_regimes: dict[int, list[str]] | None = None) -> dict:
-    """Top-1 accuracy, median error drop, false-positive rate and the outside mechanisms' outcomes (``right_regimes``:
-    {case index: :func:`outside_regimes`})."""
+def right_regimes(signature: list[dict], alpha: float = 0.01) -> list[str]:
+    """The regimes an outside mechanism should be reported in (``signature``: :func:`outside_signature`): every one it
+    breaks at the diagnosis's level (corrected p < ``alpha``), or the most significant one when it breaks none; a
+    mechanism that breaks every regime (the uniform particles) has every regime right."""
+    return [row["regime"] for row in signature if row["p_corrected"] < alpha] or [row["regime"] for row in signature[:1]]
+
+
+def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = None) -> dict:
+    """Top-1 accuracy, median error drop, false-positive rate and the outside mechanisms' outcomes (``signatures``:
+    {case index: :func:`outside_signature`}, judged by :func:`right_regimes`)."""
     effect_cases = [r for r in results if r["hidden"] is not None and r["hidden"] not in OUTSIDE_MECHANISMS]
     null_cases = [r for r in results if r["hidden"] is None]
     outside_cases = [r for r in results if r["hidden"] in OUTSIDE_MECHANISMS]
-    right_regimes = right_regimes or {}
+    right = {case: right_regimes(rows) for case, rows in (signatures or {}).items()}
     named = [r for r in effect_cases if "error_drop" in r and r["correct"]]
     drops = [r["error_drop"] for r in named]
     drops_all = [r["error_drop_with_observables"] for r in named]
@@ -355,9 +364,8 @@ def summarize(results: list[dict], right_regimes: dict[int, list[str]] | None = 
         "within_noise_after_add_effect": float(np.mean([r["error_after"] <= r["noise_level"] for r in named])) if named else None,
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
         "outside": [{"mechanism": r["hidden"], "verdict": r["verdict"], "regime": r["regime"],
-                     "right_regimes": right_regimes.get(r["case"]),
-                     "correct": r["verdict"] == "unexplained" and (not right_regimes.get(r["case"])
-                                                                   or r["regime"] in right_regimes[r["case"]])}
+                     "right_regimes": right.get(r["case"]), "signature": (signatures or {}).get(r["case"]),
+                     "correct": r["verdict"] == "unexplained" and (not right.get(r["case"]) or r["regime"] in right[r["case"]])}
                     for r in outside_cases],
     }
 
@@ -382,7 +390,7 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
                     if progress:
                         r = results[-1]
                         print(f"case {r['case']}: hidden {r['hidden']}, {r['verdict_text']}, drop {r.get('error_drop')}", file=sys.stderr, flush=True)
-                right = {case.index: outside_regimes(scene, executor, base, hidden_overrides(scene, case.effect, case.strength),
-                                                     observed, model_seeds, replicates)
-                         for case in cases if case.effect in OUTSIDE_MECHANISMS}
-    return {"cases": results, "summary": summarize(results, right), "seconds": time.perf_counter() - started}
+                signatures = {case.index: outside_signature(scene, executor, base, hidden_overrides(scene, case.effect, case.strength),
+                                                            observed, model_seeds, replicates)
+                              for case in cases if case.effect in OUTSIDE_MECHANISMS}
+    return {"cases": results, "summary": summarize(results, signatures), "seconds": time.perf_counter() - started}
