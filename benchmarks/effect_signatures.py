@@ -106,7 +106,7 @@ def main() -> int:
             scene = selftest.model_scene(selftest.ci_scene(args.particles, args.speed, args.mass_scaling))
         scene = scene.with_overrides(parse_set(args.set)) if args.set else scene
         extra = [vary_variant(item) for item in args.vary or ()]
-        effects = [e for e in list_effects()]
+        effects = list_effects()
         variants = ([("base", {})] + [(e.name, {f"effects.{e.name}.{e.strength}": e.probe}) for e in effects] + extra)
         names = [e.name for e in effects] + [name for name, _ in extra]
         seeds = [101 + k for k in range(args.seeds)]

@@ -416,6 +416,19 @@ DEFAULT_BASE_STEP = 0.25
 """Relative finite-difference step [1] of the base-parameter sensitivities."""
 
 
+def signature_seeds_of(scene, count: int) -> list[int]:
+    """The structure seeds [1] of the base sensitivities and candidate signatures (step 2): the ``count`` seeds after
+    the model's own (:func:`~aerowarp.fit.compare.model_seeds_of`), so that their noise is independent of the residual's."""
+    from .compare import model_seeds_of
+    return [seed + max(int(count), 1) for seed in model_seeds_of(scene, count)]
+
+
+def base_variants(scene, base_parameters: Sequence[str] = DEFAULT_BASE_PARAMETERS,
+                  base_step: float = DEFAULT_BASE_STEP) -> dict[str, dict]:
+    """{base parameter: the override that steps it by ``base_step`` [1] relative}: the base sensitivities' scenes."""
+    return {p: {p: _get_path(scene, p) * (1.0 + base_step)} for p in base_parameters}
+
+
 def _get_path(scene, dotted: str):
     section, _, key = dotted.partition(".")
     value = getattr(scene.get(section), key, None) if scene.get(section) is not None else None
@@ -551,7 +564,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     effects = [get_effect(n, "--candidates") for n in names if n not in present]
     base_values = {p: _get_path(scene, p) for p in base_parameters}
     seeds = model_seeds_of(scene, model_seeds)
-    signature_seeds = [seed + len(seeds) for seed in seeds]
+    signature_seeds = signature_seeds_of(scene, model_seeds)
 
     base_scenes = scenes_for_targets(scene, sims)
     records: dict[tuple[str, int, int], dict] = {}
@@ -570,7 +583,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
                     labels.append(f"{label} @ {target.test_id} seed {seed}")
         records.update(zip(keys, run_scenes(todo, executor, desc=desc, labels=labels)))
 
-    signature_variants = [(f"base:{p}", {p: base_values[p] * (1.0 + base_step)}, None) for p in base_parameters]
+    signature_variants = [(f"base:{p}", changes, None) for p, changes in base_variants(scene, base_parameters, base_step).items()]
     signature_variants += [(f"effect:{e.name}", candidate_overrides(scene, e), e) for e in effects]
     simulate([("base", {}, seeds, None), ("base", {}, signature_seeds, None)]
              + [(label, changes, signature_seeds, effect) for label, changes, effect in signature_variants], "diagnose")

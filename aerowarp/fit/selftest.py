@@ -299,17 +299,16 @@ def outside_signature(scene, executor, folder: Path, hidden: dict, observed: tup
     ``replicates`` specimens of a reference null dataset and the model seeds' own scatter
     (:func:`aerowarp.fit.diagnose.noise_terms`). Measured so, a shift that the specimens' correlated scatter
     makes ambiguous weighs less than in a sum of squares over the data's own 2 % noise."""
-    from .compare import load_targets, model_seeds_of, predictions, run_scenes, scenes_for_targets
-    from .diagnose import (DEFAULT_BASE_PARAMETERS, DEFAULT_BASE_STEP, NoiseEstimate, _get_path, log_block, log_floor,
-                           log_transform, noise_terms, orthonormal_basis, residual_segments)
+    from .compare import load_targets, predictions, run_scenes, scenes_for_targets
+    from .diagnose import (NoiseEstimate, base_variants, log_block, log_floor, log_transform, noise_terms, orthonormal_basis,
+                           residual_segments, signature_seeds_of)
     from .residuals import Whitener
     case = Case(-1, None, 0.0, data_seed=999)
     targets = load_targets(write_dataset(folder / "outside_reference", case, scene, executor, replicates=replicates,
                                          observed=observed))
     sims = [t for t in targets if t.blocks]
-    seeds = [seed + model_seeds for seed in model_seeds_of(scene, model_seeds)]   # diagnose's signature seeds
-    variants = [{}] + [{p: _get_path(scene, p) * (1 + DEFAULT_BASE_STEP)} for p in DEFAULT_BASE_PARAMETERS]
-    variants.append(dict(hidden))
+    seeds = signature_seeds_of(scene, model_seeds)
+    variants = [{}, *base_variants(scene).values(), dict(hidden)]
     jobs = [scenes_for_targets(scene, sims, changes | {"structure.seed": seed}) for seed in seeds for changes in variants]
     records = run_scenes([one for job in jobs for one in job], executor, desc="outside signature")
     blocks = [log_block(b) for t in sims for b in t.blocks]
