@@ -3,4 +3,4 @@
 Units are SI at every boundary (files, CLI, API): metres, pascals, newtons, kilograms, seconds.
 """
 
-__version__ = "0.4.0"
+__version__ = "0.5.0"

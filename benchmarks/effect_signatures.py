@@ -103,7 +103,7 @@ def main() -> int:
             from aerowarp.scene import load_scene
             scene = load_scene(args.scene, {"protocol.platen_speed_m_s": args.speed} if args.speed else None)
         else:
-            scene = selftest.model_scene(selftest.ci_scene(args.particles, args.speed, args.mass_scaling))
+            scene = selftest.model_scene(selftest.model_table(args.particles, args.speed, args.mass_scaling))
         scene = scene.with_overrides(parse_set(args.set)) if args.set else scene
         extra = [vary_variant(item) for item in args.vary or ()]
         effects = list_effects()

@@ -70,3 +70,27 @@ def test_bond_yield_caps_the_stress_and_leaves_a_permanent_set():
     assert force == pytest.approx(-0.5 * mat.bond_tensile_strength_pa * area, rel=1e-6)   # capped at yield
     assert state.bond_mode.numpy()[0] == 0                                                   # yielded, not broken
     assert state.bond_dref.numpy()[0] - d0 == pytest.approx(0.3 * critical, rel=1e-6)       # permanent set
+
+
+def test_a_yielded_bond_breaks_where_a_brittle_one_does():
+    """Elastic-perfectly-plastic bond (yield 0.5): it flows at half its strength and breaks once its total stretch
+    reaches the brittle failure stretch sigma_c / kn_bar, i.e. once the plastic stretch reaches 0.5 of it."""
+    mat = Material(damping=0.0, timestep_s=1e-15, bond_radius_ratio=1.0, bond_yield_ratio=0.5)
+    d0 = 2 * R + 0.2e-9
+    critical = mat.bond_tensile_strength_pa / mat.bond_kn_pa_per_m
+    spec = make_specimen([[0, 0, 0], [d0, 0, 0]], [R, R], bonds=[[0, 1]], box=(1e-7,) * 3,
+                         platens_z=(-1e-6, 1e-6), bond_distance=[d0])
+    model = Model.build(spec, mat, "cpu")
+    state = State.from_model(model)
+    solver = Solver(model, state)
+
+    def pull_to(stretch):
+        state.x.assign(np.array([[0, 0, 0], [d0 + stretch, 0, 0]], np.float64))
+        state.v.zero_()
+        solver.step()
+        return int(state.bond_mode.numpy()[0]), float(state.bond_plastic.numpy()[0])
+
+    assert pull_to(0.8 * critical) == (0, pytest.approx(0.3, rel=1e-6))     # yielded: plastic stretch 0.3 critical
+    assert pull_to(0.98 * critical) == (0, pytest.approx(0.48, rel=1e-6))   # still below the brittle stretch
+    mode, plastic = pull_to(1.01 * critical)
+    assert mode == 1 and plastic == pytest.approx(0.51, rel=1e-6)           # broken in tension at the brittle stretch

@@ -5,6 +5,8 @@ effect it fitted, model runs shared between cases through the cache). The accura
 cases are in benchmarks/README.md (benchmarks/hidden_effects.py).
 """
 
+from pathlib import Path
+
 import pytest
 
 from aerowarp.cli import selftest_cmd
@@ -12,8 +14,9 @@ from aerowarp.effects.base import REGIMES, list_effects
 from aerowarp.fit import selftest
 from aerowarp.fit.cache import RunCache
 from aerowarp.fit.executor import Executor
-from aerowarp.fit.selftest import (OUTSIDE, UNIFORM_PARTICLES, hidden_overrides, make_cases, model_scene, outside_signature,
-                                   outside_registered, right_regimes, run_selftest, summarize)
+from aerowarp.fit.selftest import (OUTSIDE, UNIFORM_PARTICLES, hidden_overrides, make_cases, model_scene, model_table,
+                                   outside_signature, outside_registered, right_regimes, run_selftest, summarize)
+from aerowarp.scene import read_scene_table
 
 
 @pytest.mark.slow
@@ -55,6 +58,18 @@ def test_the_cli_defaults_are_the_designs():
     assert selftest_cmd.DEFAULT_REPLICATES == selftest.REPLICATES
     assert selftest_cmd.DEFAULT_MODEL_SEEDS == selftest.MODEL_SEEDS
     assert selftest_cmd.DEFAULT_OBSERVED.split(",") == list(selftest.OBSERVED)
+
+
+def test_the_model_table_resizes_and_reloads_any_model_scene():
+    bonded = read_scene_table(Path(__file__).parents[1] / "scenes" / "hidden_effects_bonded.toml")
+    table = model_table(300, 20.0, raw=bonded)
+    assert bonded["structure"]["particles"] == 800 and bonded["protocol"]["platen_speed_m_s"] == 50.0   # not mutated
+    assert table["structure"]["particles"] == 300
+    assert table["structure"]["box_m"] == pytest.approx(list(selftest.CI_SCENE["structure"]["box_m"]), rel=1e-4)
+    assert table["protocol"]["platen_speed_m_s"] == 20.0 and table["material"]["bond_radius_m"] == 3.5e-8
+    ci = model_table(mass_scaling=True)
+    assert ci["material"]["mass_scaling"] and "mass_scaling" not in selftest.CI_SCENE["material"]
+    assert model_scene(table).get("material").mass_scaling
 
 
 def test_the_outside_mechanisms_alternate_and_change_what_they_name():

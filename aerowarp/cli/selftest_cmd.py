@@ -26,9 +26,11 @@ def register(subparsers) -> None:
                         help=f"replicate specimens per synthetic test (default {DEFAULT_REPLICATES})")
     parser.add_argument("--model-seeds", type=int, default=DEFAULT_MODEL_SEEDS,
                         help=f"model structure seeds in the diagnosis (default {DEFAULT_MODEL_SEEDS})")
+    parser.add_argument("--scene", type=Path, default=None,
+                        help="the model scene to test the diagnosis on (default: scenes/hidden_effects_ci.toml's CI model)")
     parser.add_argument("--particles", type=int, default=None,
-                        help="specimen size [balls] (default: the CI model's 300; the box scales to keep the solid fraction)")
-    parser.add_argument("--speed", type=float, default=None, help="platen speed [m/s] instead of the CI model's platen step")
+                        help="specimen size [balls] (default: the model scene's; the box scales to keep the solid fraction)")
+    parser.add_argument("--speed", type=float, default=None, help="platen speed [m/s] instead of the model scene's loading")
     parser.add_argument("--mass-scaling", action="store_true", help="PFC density scaling of the light balls")
     parser.add_argument("--observables", default=DEFAULT_OBSERVED, metavar="NAME,NAME",
                         help="observables beside the stress in the synthetic curves ('' for stress only)")
@@ -40,11 +42,13 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..fit.selftest import ci_scene, run_selftest
+    from ..fit.selftest import model_table, run_selftest
+    from ..scene import read_scene_table
+    raw = read_scene_table(args.scene) if args.scene else None
     effects = [e.strip() for e in args.effects.split(",")] if args.effects else None
     out = run_selftest(args.per_effect, args.null, args.outside, args.seed, effects, args.workers, args.executor,
                        cache_folder=args.cache, model_seeds=args.model_seeds, replicates=args.replicates,
-                       scene_raw=ci_scene(args.particles, args.speed, args.mass_scaling),
+                       scene_raw=model_table(args.particles, args.speed, args.mass_scaling, raw),
                        observed=tuple(o.strip() for o in args.observables.split(",") if o.strip()))
     for r in out["cases"]:
         print(f"case {r['case']:2d} hidden={r['hidden'] or 'none':<26} strength={r['strength']:<8.3g} verdict={r['verdict']:<11} "

@@ -14,9 +14,9 @@ from __future__ import annotations
 from ..warp_setup import wp
 
 from .laws import (PI, MODE_INTACT, MODE_SHEAR, MODE_TENSION, bond_failure_mode, contact_velocity, coulomb_shear_force,
-                   linear_normal_force, local_damping, min_image, parallel_bond_bending_moment,
+                   ductile_failure, linear_normal_force, local_damping, min_image, parallel_bond_bending_moment,
                    parallel_bond_normal_force, parallel_bond_shear_force, parallel_bond_stresses,
-                   parallel_bond_twist_moment, rolling_resistance_moment, follow_contact_plane, follow_normal, yield_scale)
+                   parallel_bond_twist_moment, plastic_excess, rolling_resistance_moment, follow_contact_plane, follow_normal, yield_scale)
 
 
 f64 = wp.float64
@@ -121,7 +121,8 @@ def move_platens(platen: wp.array(dtype=f64), counters: wp.array(dtype=wp.int32)
 @wp.kernel
 def eval_bonds(bond_a: wp.array(dtype=wp.int32), bond_b: wp.array(dtype=wp.int32), bond_radius: wp.array(dtype=f64),
                bond_dref: wp.array(dtype=f64), bond_mode: wp.array(dtype=wp.int32), bond_fs: wp.array(dtype=vec3d),
-               bond_mt: wp.array(dtype=vec3d), bond_mb: wp.array(dtype=vec3d), pair_fs: wp.array(dtype=vec3d),
+               bond_mt: wp.array(dtype=vec3d), bond_mb: wp.array(dtype=vec3d), bond_plastic: wp.array(dtype=f64),
+               pair_fs: wp.array(dtype=vec3d),
                pair_mr: wp.array(dtype=vec3d), bond_ratio: wp.array(dtype=f64), break_step: wp.array(dtype=wp.int32),
                break_strain: wp.array(dtype=f64), break_position: wp.array(dtype=vec3d),
                x: wp.array(dtype=vec3d), v: wp.array(dtype=vec3d), w: wp.array(dtype=vec3d), radius: wp.array(dtype=f64),
@@ -189,6 +190,14 @@ def eval_bonds(bond_a: wp.array(dtype=wp.int32), bond_b: wp.array(dtype=wp.int32
             sigma, tau = parallel_bond_stresses(fn_b, fs_b, mt_b, mb_b, rbar)
             new_mode = bond_failure_mode(sigma, tau, p.sigma_c, p.tau_c)
             bond_ratio[k] = wp.max(sigma / p.sigma_c, tau / p.tau_c)
+            if p.yield_on != 0 and new_mode == MODE_INTACT:
+                # a yielding bond breaks once its plastic deformation adds up to 1 - yield_ratio (laws.ductile_failure)
+                bond_plastic[k] = (bond_plastic[k] + plastic_excess(sigma, p.sigma_c, p.yield_ratio)
+                                   + plastic_excess(tau, p.tau_c, p.yield_ratio))
+                if ductile_failure(bond_plastic[k], p.yield_ratio) != 0:
+                    new_mode = MODE_SHEAR
+                    if sigma / p.sigma_c >= tau / p.tau_c:
+                        new_mode = MODE_TENSION
             if new_mode != MODE_INTACT:
                 bond_mode[k] = new_mode
                 break_step[k] = counters[C_STEP]

@@ -170,6 +170,23 @@ def yield_scale(stress: f64, strength: f64, yield_ratio: f64) -> f64:
 
 
 @wp.func
+def plastic_excess(stress: f64, strength: f64, yield_ratio: f64) -> f64:
+    """Stress above the yield limit yield_ratio*strength, in units of the strength [1] (0 below): the plastic
+    deformation of this step in units of the brittle failure deformation strength/k_bar."""
+    return wp.max(stress - yield_ratio * strength, f64(0.0)) / strength
+
+
+@wp.func
+def ductile_failure(plastic: f64, yield_ratio: f64) -> int:
+    """1 when a yielding bond's accumulated plastic deformation ``plastic`` [1, units of strength/k_bar] reaches
+    1 - yield_ratio: it then has deformed as far as a brittle bond does when it breaks (elastic-perfectly-plastic
+    bond with the brittle failure deformation; yield_ratio -> 1 recovers the brittle bond)."""
+    if plastic > f64(0.0) and plastic >= f64(1.0) - yield_ratio:
+        return 1
+    return 0
+
+
+@wp.func
 def sphere_inertia(mass: f64, radius: f64) -> f64:
     """Moment of inertia of a solid sphere [kg m^2]: 2/5 m R^2."""
     return f64(0.4) * mass * radius * radius

@@ -55,7 +55,8 @@ class Material:
     # effects (null values change nothing)
     rolling_resistance: float = param(0.0, unit="1", doc="PFC rolling-resistance coefficient mu_r (rrlinear); null 0", ge=0.0)
     bond_yield_ratio: float = param(1.0, unit="1", doc="bond plasticity: stresses above this fraction of the strength are capped "
-                                    "and become permanent set; null 1 (breaks before it yields)", gt=0.0, le=1.0)
+                                    "and become permanent set, and the bond breaks once it has deformed as far as a brittle "
+                                    "one does at its strength; null 1 (breaks before it yields)", gt=0.0, le=1.0)
     contact_stiffening: float = param(0.0, unit="1", doc="densification: Kn_eff = Kn*(1 + c*overlap/(R_A+R_B)); null 0", ge=0.0)
     bond_stiffness_scale: float = param(1.0, unit="1", doc="multiplier on kn_bar, ks_bar (rate/temperature effects); null 1", gt=0.0)
     bond_strength_scale: float = param(1.0, unit="1", doc="multiplier on bond strengths (rate/temperature effects); null 1", gt=0.0)

@@ -46,7 +46,7 @@ class Solver:
         self._bonds = None
         if b:
             self._bonds = self._launch(K.eval_bonds, b, [
-                s.bond_a, s.bond_b, s.bond_radius, s.bond_dref, s.bond_mode, s.bond_fs, s.bond_mt, s.bond_mb, s.pair_fs,
+                s.bond_a, s.bond_b, s.bond_radius, s.bond_dref, s.bond_mode, s.bond_fs, s.bond_mt, s.bond_mb, s.bond_plastic, s.pair_fs,
                 s.pair_mr, s.bond_ratio, s.break_step, s.break_strain, s.break_position, s.x, s.v, s.w, m.radius,
                 s.force, s.moment, s.platen, s.counters, p])
         if s.roller_count:

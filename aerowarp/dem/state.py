@@ -20,7 +20,8 @@ class State:
 
     Per bond (persistent until it breaks): end indices ``bond_a``, ``bond_b``; ``bond_dref`` [m]
     stress-free centre distance; ``bond_fs`` [N], ``bond_mt``, ``bond_mb`` [N m] shear force and
-    twisting/bending moments on B; ``bond_mode`` (0 intact, 1 tension, 2 shear); ``pair_fs`` [N],
+    twisting/bending moments on B; ``bond_plastic`` [1] accumulated plastic deformation of a yielding bond in
+    units of its brittle failure deformation (``laws.ductile_failure``); ``bond_mode`` (0 intact, 1 tension, 2 shear); ``pair_fs`` [N],
     ``pair_mr`` [N m] the pair's contact history; ``bond_ratio`` [1] max(sigma/sigma_c, tau/tau_c);
     ``break_step``, ``break_strain`` [1], ``break_position`` [m].
     Platens: ``platen`` (see ``kernels.P_*``) and ``wall_fs_bottom/top`` [N] per ball; rollers (three-point
@@ -41,6 +42,7 @@ class State:
     bond_fs: wp.array
     bond_mt: wp.array
     bond_mb: wp.array
+    bond_plastic: wp.array
     pair_fs: wp.array
     pair_mr: wp.array
     bond_ratio: wp.array
@@ -87,6 +89,7 @@ class State:
                    bond_a=ints(spec.bonds[:, 0], b), bond_b=ints(spec.bonds[:, 1], b),
                    bond_radius=floats(model.bond_radius_np, b), bond_dref=floats(spec.bond_distance, b),
                    bond_mode=ints([], b), bond_fs=vec(size=nb), bond_mt=vec(size=nb), bond_mb=vec(size=nb),
+                   bond_plastic=floats([], b),
                    pair_fs=vec(size=nb), pair_mr=vec(size=nb), bond_ratio=floats([], b), break_step=ints([], b),
                    break_strain=floats([], b), break_position=vec(size=nb), wall_fs_bottom=vec(), wall_fs_top=vec(),
                    platen=wp.array(platen, dtype=wp.float64, device=device),

@@ -109,7 +109,7 @@ CRYOGENIC_BONDS = register_effect(Effect(
 
 @dataclasses.dataclass(frozen=True)
 class PlasticityParams:
-    yield_ratio: float = param(1.0, unit="1", doc="bond yield force as a fraction of its strength; 1 = brittle, no yield", gt=0.0, le=1.0)
+    yield_ratio: float = param(1.0, unit="1", doc="bond yield stress as a fraction of its strength; the yielded bond breaks at the brittle failure deformation; 1 = brittle, no yield", gt=0.0, le=1.0)
 
 
 def _apply_plasticity(material, protocol, structure, params: PlasticityParams):

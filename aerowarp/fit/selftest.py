@@ -163,14 +163,19 @@ def model_scene(raw: dict | None = None):
     return parse_scene(raw or CI_SCENE, "selftest-model")
 
 
-def ci_scene(particles: int | None = None, speed_m_s: float | None = None, mass_scaling: bool = False) -> dict:
-    """:data:`CI_SCENE` with ``particles`` balls (the box scaled to keep the solid fraction), optionally loaded
-    at a platen speed [m/s] instead of its platen step, with PFC mass scaling of the light balls."""
+def model_table(particles: int | None = None, speed_m_s: float | None = None, mass_scaling: bool = False,
+             raw: dict | None = None) -> dict:
+    """The model scene table ``raw`` (default :data:`CI_SCENE`) with ``particles`` balls (the box scaled to keep
+    the solid fraction), optionally loaded at a platen speed [m/s] instead of its platen step, with PFC mass
+    scaling of the light balls."""
     import copy
-    raw = copy.deepcopy(CI_SCENE)
+    raw = copy.deepcopy(CI_SCENE if raw is None else raw)
+    for section in ("structure", "material", "protocol"):
+        raw.setdefault(section, {})
     if particles is not None:
-        factor = (particles / raw["structure"]["particles"]) ** (1.0 / 3.0)
-        raw["structure"] |= {"particles": particles, "box_m": [edge * factor for edge in raw["structure"]["box_m"]]}
+        structure = parse_scene(raw, "selftest-model").structure
+        factor = (particles / structure.particles) ** (1.0 / 3.0)
+        raw["structure"] |= {"particles": particles, "box_m": [edge * factor for edge in structure.box_m]}
     if speed_m_s is not None:
         raw["protocol"].pop("platen_step_m", None)
         raw["protocol"]["platen_speed_m_s"] = speed_m_s
