@@ -164,7 +164,7 @@ def model_scene(raw: dict | None = None):
 
 
 def model_table(particles: int | None = None, speed_m_s: float | None = None, mass_scaling: bool = False,
-             raw: dict | None = None) -> dict:
+                raw: dict | None = None) -> dict:
     """The model scene table ``raw`` (default :data:`CI_SCENE`) with ``particles`` balls (the box scaled to keep
     the solid fraction), optionally loaded at a platen speed [m/s] instead of its platen step, with PFC mass
     scaling of the light balls."""
