@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from ..warp_setup import wp
 
-from .laws import (PI, MODE_INTACT, MODE_SHEAR, MODE_TENSION, bond_failure_mode, contact_velocity, coulomb_shear_force,
-                   ductile_failure, linear_normal_force, local_damping, min_image, parallel_bond_bending_moment,
+from .laws import (PI, MODE_INTACT, bond_failure_mode, contact_velocity, coulomb_shear_force, ductile_failure,
+                   failure_mode, linear_normal_force, local_damping, min_image, parallel_bond_bending_moment,
                    parallel_bond_normal_force, parallel_bond_shear_force, parallel_bond_stresses,
                    parallel_bond_twist_moment, plastic_excess, rolling_resistance_moment, follow_contact_plane, follow_normal, yield_scale)
 
@@ -154,13 +154,11 @@ def eval_bonds(bond_a: wp.array(dtype=wp.int32), bond_b: wp.array(dtype=wp.int32
         fn = p.kn * (bond_dref[k] - dist)
         dus = (rel - wp.dot(rel, n) * n) * p.dt
         fs = follow_contact_plane(pair_fs[k], n, spin) - p.ks * dus
-        ratio = wp.max(-fn / p.cb_normal, wp.length(fs) / p.cb_shear)
-        bond_ratio[k] = ratio
-        if ratio >= f64(1.0):
-            new_mode = MODE_SHEAR
-            if -fn / p.cb_normal >= wp.length(fs) / p.cb_shear:
-                new_mode = MODE_TENSION
-            bond_mode[k] = new_mode
+        ratio_t = -fn / p.cb_normal
+        ratio_s = wp.length(fs) / p.cb_shear
+        bond_ratio[k] = wp.max(ratio_t, ratio_s)
+        if bond_ratio[k] >= f64(1.0):
+            bond_mode[k] = failure_mode(ratio_t, ratio_s)
             break_step[k] = counters[C_STEP]
             break_strain[k] = strain_now(platen, p.h0)
             break_position[k] = x[a] + arm_a
@@ -195,9 +193,7 @@ def eval_bonds(bond_a: wp.array(dtype=wp.int32), bond_b: wp.array(dtype=wp.int32
                 bond_plastic[k] = (bond_plastic[k] + plastic_excess(sigma, p.sigma_c, p.yield_ratio)
                                    + plastic_excess(tau, p.tau_c, p.yield_ratio))
                 if ductile_failure(bond_plastic[k], p.yield_ratio) != 0:
-                    new_mode = MODE_SHEAR
-                    if sigma / p.sigma_c >= tau / p.tau_c:
-                        new_mode = MODE_TENSION
+                    new_mode = failure_mode(sigma / p.sigma_c, tau / p.tau_c)
             if new_mode != MODE_INTACT:
                 bond_mode[k] = new_mode
                 break_step[k] = counters[C_STEP]

@@ -149,14 +149,21 @@ def parallel_bond_stresses(fn: f64, fs: vec3d, mt: vec3d, mb: vec3d, radius: f64
 
 
 @wp.func
+def failure_mode(ratio_tension: f64, ratio_shear: f64) -> int:
+    """How a bond that breaks fails: 1 tension when its tensile load ratio (load / strength) [1] is at least its
+    shear ratio, else 2 shear."""
+    if ratio_tension >= ratio_shear:
+        return MODE_TENSION
+    return MODE_SHEAR
+
+
+@wp.func
 def bond_failure_mode(sigma: f64, tau: f64, sigma_c: f64, tau_c: f64) -> int:
     """0 intact, 1 tension (sigma >= sigma_c), 2 shear (tau >= tau_c); the larger ratio wins."""
     ratio_t = sigma / sigma_c
     ratio_s = tau / tau_c
     if ratio_t >= f64(1.0) or ratio_s >= f64(1.0):
-        if ratio_t >= ratio_s:
-            return MODE_TENSION
-        return MODE_SHEAR
+        return failure_mode(ratio_t, ratio_s)
     return MODE_INTACT
 
 
