@@ -76,17 +76,17 @@ def main() -> int:
     from aerowarp.fit.compare import flexure_overrides, run_scenes
     from aerowarp.fit.executor import Executor
     from aerowarp.fit.residuals import path_coordinate
-    from aerowarp.scene import parse_set
+    from aerowarp.scene import parse_set, read_scene_table
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--particles", type=int, default=300, help="specimen size [balls]")
+    parser.add_argument("--particles", type=int, default=None,
+                        help="specimen size [balls] (default: the model scene's; the box scales to keep the solid fraction)")
     parser.add_argument("--seeds", type=int, default=8, help="structure seeds (common to base and effects)")
-    parser.add_argument("--speed", type=float, default=None, help="platen speed [m/s] instead of the CI model's platen step")
+    parser.add_argument("--speed", type=float, default=None, help="platen speed [m/s] instead of the model scene's loading")
     parser.add_argument("--mass-scaling", action="store_true", help="PFC density scaling of the light balls")
     parser.add_argument("--flexure", action="store_true", help="a three-point bend of Table 5's beam instead of the design")
     parser.add_argument("--scene", type=Path, default=None,
-                        help="measure this scene (e.g. scenes/thesis_compression_small.toml) instead of the CI model; "
-                             "--particles and --mass-scaling then do not apply, --speed still does")
+                        help="measure this scene (e.g. scenes/thesis_compression_small.toml) instead of the CI model")
     parser.add_argument("--set", action="append", metavar="section.key=VALUE",
                         help="override a value of the model scene, e.g. --set material.bond_radius_m=3.5e-8 (repeatable)")
     parser.add_argument("--vary", action="append", metavar="NAME:section.key=VALUE[;section.key=VALUE]",
@@ -99,11 +99,8 @@ def main() -> int:
     args = parser.parse_args()
 
     with selftest.outside_registered():   # the outside effect is a row of the table too
-        if args.scene is not None:
-            from aerowarp.scene import load_scene
-            scene = load_scene(args.scene, {"protocol.platen_speed_m_s": args.speed} if args.speed else None)
-        else:
-            scene = selftest.model_scene(selftest.model_table(args.particles, args.speed, args.mass_scaling))
+        raw = read_scene_table(args.scene) if args.scene is not None else None
+        scene = selftest.model_scene(selftest.model_table(args.particles, args.speed, args.mass_scaling, raw))
         scene = scene.with_overrides(parse_set(args.set)) if args.set else scene
         extra = [vary_variant(item) for item in args.vary or ()]
         effects = list_effects()
@@ -135,9 +132,9 @@ def main() -> int:
                 table.setdefault(name, {}).setdefault(tid, {})[column] = detectability(base, changed, column)
 
     floor = 1.0 / np.sqrt(len(seeds))
-    print(f"{args.scene or f'CI model, {args.particles} particles'}, {len(seeds)} seeds, loading: "
+    print(f"{args.scene or 'CI model'}, {scene.structure.particles} particles, {len(seeds)} seeds, loading: "
           f"{'speed %g m/s' % args.speed if args.speed else ('the scene' if args.scene else 'CI platen step')}"
-          f"{', mass scaling' if args.mass_scaling and not args.scene else ''}; "
+          f"{', mass scaling' if args.mass_scaling else ''}; "
           f"median inertial number up to 4 %: " + ", ".join(f"{t} {v:.2g}" for t, v in inertial.items()))
     print(f"detectability (signature / seed scatter); chaos floor ~{floor:.2f}")
     header = f"{'effect':28s}" + "".join(f"{t['id'] + ':' + label:>20s}" for t in design for label in OBSERVABLES.values())
@@ -145,7 +142,7 @@ def main() -> int:
     for name, per_test in table.items():
         print(f"{name:28s}" + "".join(f"{per_test[t['id']][c]:20.2f}" for t in design for c in OBSERVABLES))
     if args.json:
-        args.json.write_text(json.dumps({"particles": args.particles, "seeds": len(seeds), "speed_m_s": args.speed,
+        args.json.write_text(json.dumps({"particles": scene.structure.particles, "seeds": len(seeds), "speed_m_s": args.speed,
                                          "mass_scaling": args.mass_scaling, "chaos_floor": floor,
                                          "inertial_number_elastic": inertial, "detectability": table}, indent=2) + "\n")
     return 0
