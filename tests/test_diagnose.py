@@ -5,7 +5,7 @@ import pytest
 
 from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded_coefficient, drop_p_value, format_report,
                                    linear_diagnosis, needs_refinement, orthonormal_basis, project_out,
-                                   refine_best_candidate, signature_reliability)
+                                   refine_best_candidate, signature_alignment, signature_reliability)
 from aerowarp.fit.error_measures import overall_error
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
@@ -258,6 +258,40 @@ def test_a_candidate_whose_signature_is_seed_noise_is_never_named_even_beside_a_
     assert any(chaos_would_be_significant)   # the case the rule guards against does occur
 
 
+def test_the_alignment_of_a_seed_noise_signature_with_any_residual_is_student_t():
+    """Under "the signature is seed noise" m . z has mean 0 and variance z^T Cov(m) z whatever z is (the signature
+    seeds are not the data's): t with K - 1 dof, so a large residual does not make the noise look aligned."""
+    rng = np.random.default_rng(24)
+    w = Whitener(blocks())
+    residual = w([60.0 * v for v in CANDIDATES[2].signature])
+    ts = []
+    for _ in range(400):
+        mean, deviations = _seed_signature(rng, [0 * X, 0 * X], scale=3.0)
+        ts.append(signature_alignment(w(mean), residual, np.vstack([w(d) for d in deviations]))["t"])
+    from scipy import stats
+    assert np.mean(np.abs(ts) > stats.t(7).ppf(0.975)) == pytest.approx(0.05, abs=0.03)
+    assert signature_alignment(w(mean), residual, None)["p"] == 0.0   # no seed noise measured: taken as exact
+
+
+def test_a_noisy_signature_whose_signal_the_residual_follows_is_named():
+    """A real effect measured with more seed noise than signal (R < 2: bond plasticity in the load-bearing model,
+    its trajectories decorrelated point by point) is resolvable when the residual follows it beyond the
+    signature's own noise: the hidden effect (here at its probe strength) is named."""
+    rng = np.random.default_rng(25)
+    named = []
+    for _ in range(10):
+        residual, terms = _estimated_noise_case(rng, 10.0, CANDIDATES[2])
+        per_seed = [[10.0 * v + 6.0 * rng.normal(size=X.size) for v in CANDIDATES[2].signature] for _ in range(8)]
+        mean = [np.mean([seed[i] for seed in per_seed], axis=0) for i in range(2)]
+        deviations = [[(seed[i] - mean[i]) / 10.0 for i in range(2)] for seed in per_seed]
+        report = linear_diagnosis(blocks(), residual, BASE, [Candidate("hump", [m / 10.0 for m in mean], seed_deviations=deviations)],
+                                  variance_terms=terms)
+        row = report["candidates"][0]
+        assert row["signature_reliability"] < MIN_SIGNATURE_RELIABILITY and row["signature_aligned"]
+        named.append(report["verdict"].get("effect") == "hump")
+    assert np.mean(named) >= 0.8
+
+
 def test_no_effect_verdict_names_the_candidates_the_design_cannot_resolve():
     rng = np.random.default_rng(23)
     residual, terms = _estimated_noise_case(rng)
@@ -353,10 +387,12 @@ def test_an_unexplained_verdict_is_rechecked_with_the_signature_measured_where_t
 
 
 def test_only_a_reliable_candidate_fitted_away_from_its_secant_is_re_measured():
-    row = {"coefficient": 1.5, "signature_reliability": 40.0}
+    row = {"coefficient": 1.5, "signature_reliability": 40.0, "signature_aligned": False, "structural": False}
     assert needs_refinement(row, 1.0)
     assert not needs_refinement(row, 1.45)                               # within 10 % of where it was measured
     assert not needs_refinement(dict(row, signature_reliability=6.0), 1.0)   # mostly seed noise: a re-draw, not a secant
+    assert needs_refinement(dict(row, signature_reliability=6.0, signature_aligned=True), 1.0)   # a law that follows the data
+    assert not needs_refinement(dict(row, signature_reliability=6.0, signature_aligned=True, structural=True), 1.0)
     assert not needs_refinement(dict(row, coefficient=0.1), 1.0)         # below the first-order floor: never named
     named = {"verdict": {"kind": "effect", "effect": "densify", "text": "missing effect: densify"},
              "candidates": [dict(row, effect="densify")]}

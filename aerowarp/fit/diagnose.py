@@ -21,10 +21,13 @@ Method (linear, with common random numbers):
    and bias every t upwards (false positives on data with nothing hidden);
 3. what re-tuning the base parameters could absorb is projected out: P = I - Q Q^T with Q an
    orthonormal basis of span(J_b);
-4. a candidate is *resolvable* by the design when its projected signature is larger than its own seed noise
-   (:func:`signature_reliability` >= ``MIN_SIGNATURE_RELIABILITY``): a change that only decorrelates the DEM
-   trajectory has a seed-mean signature of pure noise, which a large residual can match by chance, so an
-   unresolvable candidate is reported but never named; each resolvable candidate is tested along its own
+4. a candidate is *resolvable* when its projected signature is larger than its own seed noise
+   (:func:`signature_reliability` >= ``MIN_SIGNATURE_RELIABILITY``), or when the residual follows it further than
+   that noise could (:func:`signature_alignment`: u . z against z^T Cov(u) z, Student t on the signature seeds,
+   Bonferroni over the candidates): a change that only decorrelates the DEM trajectory has a seed-mean signature
+   of pure noise, which a large residual can match by chance, so an unresolvable candidate is reported but never
+   named, while a real effect measured with more seed noise than signal (bond plasticity in a load-bearing
+   model) is named when the data follow its signal part; each resolvable candidate is tested along its own
    projected signature u = P s_k: t = u . z / sqrt(Var(u . z)),
    where Var(u . z) is the sum over the independent noise sources actually observed (each test's
    replicate deviations, n - 1 dof; the K model seeds' deviations, K - 1 dof; stated noise, known),
@@ -51,7 +54,8 @@ Method (linear, with common random numbers):
    segments);
 8. refinement: an "unexplained residual" verdict whose best candidate was fitted more than ``REFINE_TOLERANCE``
    away from where its signature was measured (the probe at first) is not trusted yet: if that signature is
-   reliable (``REFINE_MIN_RELIABILITY``: a noisy one would only be re-drawn, a second chance for the candidate), it is
+   reliable (``REFINE_MIN_RELIABILITY``), or aligned and not structural (a structural one would only be re-drawn,
+   a second chance for the candidate), it is
    re-measured as the secant from null to its fitted strength on the same seeds and steps 3-7
    repeat (at most ``MAX_REFINEMENTS`` times). A strong effect whose response is not linear in its strength
    (densification stiffening at twice its probe) is then named instead of leaving its own curvature as an
@@ -90,15 +94,19 @@ class Candidate:
     meaning: str = ""
     seed_deviations: list[list[np.ndarray]] | None = None
     """Per signature seed, its change minus the seed-mean ``signature`` (per block): the signature's own noise."""
+    structural: bool = False
+    """The effect changes the structure: per seed its strength selects a discrete set of particles or bonds."""
 
 
 REFINE_TOLERANCE = 0.1
 """Relative distance [1] between a candidate's fitted coefficient and the one its signature was measured at beyond
 which step 8 re-measures the signature."""
 REFINE_MIN_RELIABILITY = 10.0
-"""Signature reliability [1] (:func:`signature_reliability`) below which step 8 does not re-measure a signature: with
-more than a tenth of its power in seed noise a re-measurement mostly re-draws that noise, a second chance for the
-candidate rather than a better secant (pruning dead ends, which removes a discrete set of particles, is typical)."""
+"""Signature reliability [1] (:func:`signature_reliability`) below which step 8 does not re-measure a structural
+candidate (:attr:`Candidate.structural`): with more than a tenth of its power in seed noise, re-measuring an effect
+whose strength selects a discrete set of particles (pruning dead ends) draws a new set, a second chance for the
+candidate rather than a better secant. A law's signature, continuous in its strength, is re-measured below it too
+when the residual follows it beyond its own noise (:func:`signature_alignment`)."""
 MAX_REFINEMENTS = 2
 """Re-measurements of the best candidate's signature (step 8) at most."""
 
@@ -106,10 +114,10 @@ MAX_REFINEMENTS = 2
 def needs_refinement(row: dict, measured_at: float) -> bool:
     """Whether step 8 re-measures a candidate (its report ``row``) whose signature is the secant to ``measured_at``
     [probe strengths]: fitted more than :data:`REFINE_TOLERANCE` away from it, at or above the first-order floor,
-    with a reliable signature (:data:`REFINE_MIN_RELIABILITY`)."""
+    with a reliable signature (:data:`REFINE_MIN_RELIABILITY`), or an aligned one if it is not structural."""
     coefficient = float(row["coefficient"])
-    return (coefficient >= FIRST_ORDER_FLOOR and abs(coefficient - measured_at) > REFINE_TOLERANCE * measured_at
-            and row["signature_reliability"] >= REFINE_MIN_RELIABILITY)
+    trusted = row["signature_reliability"] >= REFINE_MIN_RELIABILITY or (row["signature_aligned"] and not row["structural"])
+    return coefficient >= FIRST_ORDER_FLOOR and abs(coefficient - measured_at) > REFINE_TOLERANCE * measured_at and trusted
 
 
 MIN_SIGNATURE_RELIABILITY = 2.0
@@ -126,6 +134,25 @@ def signature_reliability(projected_signature: np.ndarray, projected_deviations:
     k = len(projected_deviations)
     noise = float(np.sum(projected_deviations ** 2)) / (k * (k - 1))
     return float(projected_signature @ projected_signature) / noise if noise > 0 else math.inf
+
+
+def signature_alignment(projected_signature: np.ndarray, projected_residual: np.ndarray,
+                        projected_deviations: np.ndarray | None, sided: int = 0) -> dict:
+    """Is a seed-mean signature m aligned with this residual z beyond what its own seed noise gives?
+    t = m . z / sqrt(z^T Cov(m) z), Cov(m) = sum_s d_s d_s^T / (K (K - 1)) from the K seeds' deviations d_s,
+    Student t with K - 1 dof (its p-value one-sided towards ``sided`` = +1 / -1, two-sided for 0). The
+    signature seeds are disjoint from the data's and the model's, so under "m is seed noise only" m . z has
+    mean 0 and that variance whatever z is: a large residual matched by a noisy signature whose signal part
+    it follows passes, one it matches only by the noise's chance alignment does not."""
+    if projected_deviations is None or len(projected_deviations) < 2:
+        return {"t": math.inf, "p": 0.0}
+    k = len(projected_deviations)
+    variance = float(np.sum((projected_deviations @ projected_residual) ** 2)) / (k * (k - 1))
+    if variance <= 0.0:
+        return {"t": math.inf, "p": 0.0}
+    t = float(projected_signature @ projected_residual) / math.sqrt(variance)
+    law = stats.t(k - 1)
+    return {"t": t, "p": float(2.0 * law.sf(abs(t))) if sided == 0 else float(law.sf(sided * t))}
 
 
 def orthonormal_basis(matrix: np.ndarray, rtol: float = 1e-8) -> np.ndarray:
@@ -325,7 +352,9 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         deviations = (None if cand.seed_deviations is None
                       else np.vstack([project_out(basis, whiten(dev)) for dev in cand.seed_deviations]))
         reliability = signature_reliability(ps, deviations)
-        resolvable = reliability >= MIN_SIGNATURE_RELIABILITY
+        alignment = signature_alignment(ps, pz, deviations, sided)
+        aligned = alignment["p"] * len(candidates) < alpha   # Bonferroni over the candidates, as their t-tests
+        resolvable = reliability >= MIN_SIGNATURE_RELIABILITY or aligned
         fixes_regimes = sorted(name for name, e in errors_after["regimes"].items()
                                if e["relative_rms"] < 0.8 * errors_retuned["regimes"][name]["relative_rms"])
         fixes_tests = sorted(name for name, e in errors_after["tests"].items()
@@ -336,7 +365,8 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             "coefficient": a, "signature_norm": float(math.sqrt(s @ s)),
             "signature_noise_units": float(math.sqrt(float(ps @ ps) ** 2 / variance)) if variance > 0 else 0.0,
             "absorbed_by_base_fraction": float(absorbed),
-            "signature_reliability": reliability, "resolvable": bool(resolvable),
+            "signature_reliability": reliability, "signature_alignment_t": alignment["t"],
+            "signature_aligned": bool(aligned), "structural": cand.structural, "resolvable": bool(resolvable),
             "expected_error_before": error_now,
             "expected_error_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks)),
             "expected_error_all_before": error_all_now,
@@ -632,7 +662,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     cands, signatures = [], {}
     for e in effects:
         signatures[e.name], signature_log, deviations = change(f"effect:{e.name}")
-        cands.append(Candidate(e.name, signature_log, coefficient_bounds(e), tuple(e.shows_in), e.meaning, deviations))
+        cands.append(Candidate(e.name, signature_log, coefficient_bounds(e), tuple(e.shows_in), e.meaning, deviations, e.touches_structure))
     terms = noise_terms(stats_blocks, base_log if len(seeds) >= 2 else None)
 
     def linear(candidates: Sequence[Candidate]) -> dict:
@@ -694,15 +724,16 @@ def format_report(report: dict) -> str:
               f"Statistics: {report.get('statistics_units', 'the quantities themselves')}",
               f"Seeds: model {report.get('model_seeds', '?')}, signatures and base sensitivities {report.get('signature_seeds', '?')}", "",
               "Candidates, ranked by the chi2 each is expected to remove:",
-              f"  {'effect':<26}{'t^2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'R':>8}{'strength':>11}{'error now->after':>18}  fixes"]
+              f"  {'effect':<26}{'t^2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'R':>8}{'t_align':>9}{'strength':>11}{'error now->after':>18}  fixes"]
     for row in report["candidates"]:
         lines.append(f"  {row['effect']:<26}{row['chi2_drop']:>10.1f}{row['p_value_corrected']:>11.2g}"
                      f"{'yes' if row['significant'] else ('no' if row['resolvable'] else 'unres.'):>8}"
-                     f"{row['signature_reliability']:>8.3g}"
+                     f"{row['signature_reliability']:>8.3g}{row['signature_alignment_t']:>9.3g}"
                      f"{row.get('expected_strength', row['coefficient']):>11.3g}{row['expected_error_before']:>9.3f}->{row['expected_error_after']:<8.3f} "
                      f"{', '.join(row['fixes_regimes'] + row['fixes_tests']) or '-'}")
-    lines.append(f"  R: |signature|^2 over its own seed noise (~1: seed noise only); unres.: R < {MIN_SIGNATURE_RELIABILITY:g}, "
-                 "this design cannot resolve the effect")
+    lines.append(f"  R: |signature|^2 over its own seed noise (~1: seed noise only); t_align: the residual's projection on the "
+                 "signature over what the signature's seed noise gives (Student t); unres.: R < "
+                 f"{MIN_SIGNATURE_RELIABILITY:g} and t_align not significant, this data cannot resolve the effect")
     for group in report["ambiguity_groups"]:
         if len(group["effects"]) > 1:
             lines.append(f"  ambiguity group: {', '.join(group['effects'])}")

@@ -270,6 +270,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
            "top_candidates": [(c["effect"], round(c["t"], 1), bool(c["significant"])) for c in report["candidates"][:3]],
            "error_before": report["candidates"][0]["expected_error_before"] if report["candidates"] else None,
            "signature_reliability": {c["effect"]: c["signature_reliability"] for c in report["candidates"]},
+           "signature_alignment_t": {c["effect"]: c["signature_alignment_t"] for c in report["candidates"]},
            "not_resolvable": [c["effect"] for c in report["candidates"] if not c["resolvable"]],
            "refinements": [{k: v for k, v in step.items() if k != "verdict_before"} for step in report.get("refinements", [])]}
     if case.effect is None:
