@@ -156,8 +156,9 @@ def eval_bonds(bond_a: wp.array(dtype=wp.int32), bond_b: wp.array(dtype=wp.int32
         fs = follow_contact_plane(pair_fs[k], n, spin) - p.ks * dus
         ratio_t = -fn / p.cb_normal
         ratio_s = wp.length(fs) / p.cb_shear
-        bond_ratio[k] = wp.max(ratio_t, ratio_s)
-        if bond_ratio[k] >= f64(1.0):
+        ratio = wp.max(ratio_t, ratio_s)
+        bond_ratio[k] = ratio
+        if ratio >= f64(1.0):
             bond_mode[k] = failure_mode(ratio_t, ratio_s)
             break_step[k] = counters[C_STEP]
             break_strain[k] = strain_now(platen, p.h0)
@@ -187,13 +188,16 @@ def eval_bonds(bond_a: wp.array(dtype=wp.int32), bond_b: wp.array(dtype=wp.int32
             mb_b = parallel_bond_bending_moment(follow_contact_plane(bond_mb[k], n, spin), dtheta, n, p.kn_bar, inertia)
             sigma, tau = parallel_bond_stresses(fn_b, fs_b, mt_b, mb_b, rbar)
             new_mode = bond_failure_mode(sigma, tau, p.sigma_c, p.tau_c)
-            bond_ratio[k] = wp.max(sigma / p.sigma_c, tau / p.tau_c)
+            ratio_t = sigma / p.sigma_c
+            ratio_s = tau / p.tau_c
+            bond_ratio[k] = wp.max(ratio_t, ratio_s)
             if p.yield_on != 0 and new_mode == MODE_INTACT:
                 # a yielding bond breaks once its plastic deformation adds up to 1 - yield_ratio (laws.ductile_failure)
-                bond_plastic[k] = (bond_plastic[k] + plastic_excess(sigma, p.sigma_c, p.yield_ratio)
-                                   + plastic_excess(tau, p.tau_c, p.yield_ratio))
-                if ductile_failure(bond_plastic[k], p.yield_ratio) != 0:
-                    new_mode = failure_mode(sigma / p.sigma_c, tau / p.tau_c)
+                plastic = (bond_plastic[k] + plastic_excess(sigma, p.sigma_c, p.yield_ratio)
+                           + plastic_excess(tau, p.tau_c, p.yield_ratio))
+                bond_plastic[k] = plastic
+                if ductile_failure(plastic, p.yield_ratio) != 0:
+                    new_mode = failure_mode(ratio_t, ratio_s)
             if new_mode != MODE_INTACT:
                 bond_mode[k] = new_mode
                 break_step[k] = counters[C_STEP]
