@@ -1,0 +1,89 @@
+"""Are the diagnosis's tests calibrated? Its residual-segment t statistics on datasets with nothing hidden.
+
+Usage:  python benchmarks/null_calibration.py [--scene MODEL.toml] [--particles 800] [--model-seeds 8]
+        [--nulls 20] [--set section.key=VALUE ...] [--executor local] [--workers 2] [--cache DIR]
+
+It makes the hidden-effect benchmark's null datasets (aerowarp/fit/selftest.py: ``make_cases(0, NULLS, 0)``, the
+same data seeds as ``hidden_effects.py --per-effect 0 --null NULLS --outside 0``), diagnoses each and prints:
+
+- per compared quantity, the spread (standard deviation) of every residual-segment t after the base re-tune,
+  against the Student t law's at the median dof, and the share beyond |t| > 3: a calibrated test has the law's
+  spread; a wider one means the measured noise (replicates, model seeds) is estimated low;
+- the segments whose t, averaged over the null datasets, lies furthest from 0: every null dataset is compared
+  with the *same* model mean, so a chance offset of that mean shows in all of them alike (its spread over the
+  segments is reported too);
+- the datasets flagged (an effect named or an unexplained residual): the benchmark's false positives.
+
+With ``--cache`` pointing at a benchmark's run cache the simulations are already there.
+"""
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+
+def main() -> int:
+    from aerowarp.effects.base import list_effects
+    from aerowarp.fit import selftest
+    from aerowarp.fit.cache import RunCache
+    from aerowarp.fit.compare import load_targets
+    from aerowarp.fit.diagnose import diagnose
+    from aerowarp.fit.executor import Executor
+    from aerowarp.scene import parse_set, read_scene_table
+
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--scene", type=Path, default=None, help="the model scene (default: the CI model)")
+    parser.add_argument("--particles", type=int, default=None, help="specimen size [balls] (default: the scene's)")
+    parser.add_argument("--model-seeds", type=int, default=selftest.MODEL_SEEDS, help="model structure seeds")
+    parser.add_argument("--nulls", type=int, default=20, help="null datasets")
+    parser.add_argument("--set", action="append", metavar="section.key=VALUE",
+                        help="override a value of the model scene, e.g. --set structure.seed=101 (other model seeds)")
+    parser.add_argument("--executor", choices=("auto", "serial", "local"), default="auto")
+    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--cache", type=Path, default=None, help="run-cache folder kept between invocations")
+    args = parser.parse_args()
+
+    raw = read_scene_table(args.scene) if args.scene is not None else None
+    scene = selftest.model_scene(selftest.model_table(args.particles, raw=raw))
+    scene = scene.with_overrides(parse_set(args.set)) if args.set else scene
+    candidates = [e.name for e in list_effects() if e.name != selftest.OUTSIDE]
+    t_by_quantity: dict[str, list[float]] = {}
+    t_by_segment: dict[tuple, list[float]] = {}
+    dofs, flagged = [], []
+    with tempfile.TemporaryDirectory(prefix="aerowarp-null-") as tmp:
+        cache = RunCache(args.cache or Path(tmp) / "cache")
+        with Executor(backend=args.executor, workers=args.workers, cache=cache, progress=True) as executor:
+            for case in selftest.make_cases(0, args.nulls, 0):
+                targets = load_targets(selftest.write_dataset(Path(tmp) / f"null_{case.index:02d}", case, scene, executor))
+                report = diagnose(scene, targets, candidates=candidates, executor=executor, model_seeds=args.model_seeds)
+                for row in report["residual_segments_after_base_retune"]:
+                    t_by_quantity.setdefault(row["quantity"], []).append(row["t"])
+                    t_by_segment.setdefault((row["test"], row["quantity"], row["regime"], row["shape"]), []).append(row["t"])
+                    dofs.append(row["dof"])
+                if report["verdict"]["kind"] != "none":
+                    flagged.append((case.index, report["verdict"]["text"][:100]))
+
+    dof = float(np.median(dofs))
+    law = float(np.sqrt(dof / (dof - 2.0))) if dof > 2 else float("inf")
+    print(f"\n{scene.structure.particles} particles, {args.model_seeds} model seeds, {args.nulls} null datasets; "
+          f"residual-segment t after the base re-tune (Student t law at the median dof {dof:.1f}: spread {law:.2f}, "
+          f"share beyond |t| > 3 {2 * stats.t(dof).sf(3.0):.3f})")
+    for quantity, ts in t_by_quantity.items():
+        ts = np.asarray(ts)
+        print(f"  {quantity:24s} {ts.size:5d} segments  spread {ts.std():.2f}  |t| > 3: {np.mean(np.abs(ts) > 3):.3f}  "
+              f"max |t| {np.abs(ts).max():.1f}")
+    means = sorted(((float(np.mean(v)), key) for key, v in t_by_segment.items() if len(v) == args.nulls), key=lambda r: -abs(r[0]))
+    print(f"segment t averaged over the null datasets (the shared model mean's offset): spread {np.std([m for m, _ in means]):.2f} "
+          f"over {len(means)} segments present in all; furthest from 0:")
+    for mean, key in means[:5]:
+        print(f"  {mean:+.2f}  {' '.join(key)}")
+    print(f"flagged: {len(flagged)}/{args.nulls}" + "".join(f"\n  null {index}: {text}" for index, text in flagged))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
