@@ -167,10 +167,13 @@ def test_strong_hidden_signature_is_named_with_measured_noise():
     assert hits >= 16
 
 
-def test_log_block_makes_multiplicative_scatter_additive_and_keeps_raw_error_tables():
+def test_log_block_makes_multiplicative_scatter_additive_and_keeps_raw_error_tables(monkeypatch):
     """Specimens s_i = m * exp(e_i) (a seed 2-4x stiffer than another): in g = asinh(v / 2 s0) their deviations are
-    e_i - mean(e) wherever m >> s0, the block's mean is the geometric mean, and sigma maps to sigma / m."""
+    e_i - mean(e) wherever m >> s0, the block's mean is the geometric mean, and sigma maps to sigma / m (shown at a
+    floor of 2 % of the scale, where the curve spans 1.5 decades above it)."""
+    from aerowarp.fit import diagnose
     from aerowarp.fit.diagnose import RawView, log_block, log_floor, log_transform
+    monkeypatch.setattr(diagnose, "LOG_FLOOR_FRACTION", 0.02)
     rng = np.random.default_rng(9)
     m = 1e5 * (1 + 20 * X)                       # Pa, max 1.7e6: s0 = 2 % of it
     e = rng.normal(0.0, 0.4, size=(10, 1))       # one multiplicative factor per specimen
@@ -193,6 +196,25 @@ def test_log_block_makes_multiplicative_scatter_additive_and_keeps_raw_error_tab
     residual = [noise(rng)]
     report = linear_diagnosis([blocks()[0]], [noise(rng)], base, cand, raw=RawView([raw], residual, base, {"rate": [3 * X]}))
     assert report["errors"] == linear_diagnosis([raw], residual, base, cand)["errors"]
+
+
+def test_the_log_floor_keeps_measurement_noise_from_biasing_the_replicates_mean():
+    """Replicates of one curve v (0 .. scale) with additive measurement noise of 2 % of the scale (the hidden-effect
+    benchmark's), against the noise-free model: the replicates' mean of g(v + n) is biased by ~ g''(v) sigma^2 / 2
+    (Jensen). At a floor of 2 % of the scale that is over a third of the noise's standard error (10 replicates) at
+    a point where v ~ 2 s0, and a segment's level or slope adds tens of such points coherently; at
+    LOG_FLOOR_FRACTION (10 %) it stays near a tenth."""
+    from aerowarp.fit.diagnose import LOG_FLOOR_FRACTION, log_transform
+    rng = np.random.default_rng(4)
+    v = np.linspace(0.0, 1.0, 200)                 # scale 1
+    noise = 0.02 * rng.normal(size=(50_000, v.size))
+
+    def worst_bias(fraction):
+        g = log_transform(v + noise, fraction)
+        return float(np.max(np.abs(g.mean(axis=0) - log_transform(v, fraction)) / (g.std(axis=0) / np.sqrt(10))))
+
+    assert worst_bias(0.02) > 0.35
+    assert worst_bias(LOG_FLOOR_FRACTION) < 0.12
 
 
 def test_a_chaotic_signature_measured_on_the_model_seeds_fakes_a_detection_on_other_seeds_it_does_not():

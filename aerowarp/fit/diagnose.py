@@ -3,9 +3,10 @@
 Method (linear, with common random numbers):
 
 0. the statistics run on g(v) = asinh(v / (2 s0)) of every compared value v (stress [Pa], a feature),
-   s0 = 2 % of the block's scale (:func:`log_block`): g ~ ln v, so a residual is a relative error [1]
-   (positive: measured above the model) and the multiplicative seed scatter of a small specimen becomes
-   roughly additive and symmetric; replicates and model seeds are averaged in g (geometric means),
+   s0 = 10 % of the block's scale (:func:`log_block`, :data:`LOG_FLOOR_FRACTION`): g ~ ln v, so a residual is a
+   relative error [1] (positive: measured above the model) and the multiplicative seed scatter of a small specimen
+   becomes roughly additive and symmetric, while measurement noise of a few per cent of the scale, where it is
+   as large as the values, stays in g's linear range; replicates and model seeds are averaged in g (geometric means),
    signatures and sensitivities are per-seed changes of g. The error tables (relative RMS error per test
    and regime, chi^2 per point) stay in raw units, the fitted coefficients applied to the raw changes;
 1. the model is the mean over K structure seeds (``model_seeds``); the residual r = measured mean -
@@ -494,9 +495,16 @@ def coefficient_bounds(effect) -> tuple[float, float]:
     return (min(a, b), max(a, b))
 
 
-LOG_FLOOR_FRACTION = 0.02
+LOG_FLOOR_FRACTION = 0.1
 """The floor s0 [1 of a block's scale, max |measured|] of the statistics' log transform g(v) = asinh(v / (2 s0)):
-g ~ ln(v / s0) (relative errors) where |v| >> s0, linear (absolute errors of 1 / (2 s0)) near zero stress."""
+g ~ ln(v / s0) (relative errors) where |v| >> s0, linear (absolute errors of 1 / (2 s0)) near zero stress.
+
+The replicates' mean of g carries their measurement noise through g's curvature (Jensen: a bias g''(v) sigma^2 / 2
+that the noise-free model does not share), and where the values are small (unloading, the elastic start of a test
+that densifies to 15x its yield stress) that noise is as large as they are. At 2 % of the scale, with the
+hidden-effect benchmark's noise of 2 % of it, the bias reached a third of a point's standard error and six of 20
+data sets with nothing hidden raised an "unexplained residual" (load-bearing model, 16 model seeds; 2 of 20
+with noise-free data); at 10 % it is near a tenth, and 2 of 20 (benchmarks/README.md, "Diagnosis")."""
 
 
 def log_transform(values, floor: float) -> np.ndarray:
