@@ -503,8 +503,8 @@ The replicates' mean of g carries their measurement noise through g's curvature 
 that the noise-free model does not share), and where the values are small (unloading, the elastic start of a test
 that densifies to 15x its yield stress) that noise is as large as they are. At 2 % of the scale, with the
 hidden-effect benchmark's noise of 2 % of it, the bias reached a third of a point's standard error and six of 20
-data sets with nothing hidden raised an "unexplained residual" (load-bearing model, 16 model seeds; 2 of 20
-with noise-free data); at 10 % it is near a tenth, and 2 of 20 (benchmarks/README.md, "Diagnosis")."""
+data sets with nothing hidden raised an "unexplained residual" (load-bearing model, 16 model seeds); at 10 % it
+is near a tenth, and three of 20 do (benchmarks/README.md, "Diagnosis")."""
 
 
 def log_transform(values, floor: float) -> np.ndarray:
