@@ -231,9 +231,9 @@ def _law_probe(out: wp.array(dtype=wp.float64), vec_out: wp.array(dtype=wp.vec3d
                                              wp.vec3d(f64(0.0), f64(2.0e-18), f64(0.0)), f64(3.0e-9))
     out[4] = sigma
     out[5] = tau
-    out[6] = f64(laws.bond_failure_mode(f64(1.0), f64(0.5), f64(1.0), f64(1.0)))
-    out[7] = f64(laws.bond_failure_mode(f64(0.5), f64(2.0), f64(1.0), f64(1.0)))
-    out[8] = f64(laws.bond_failure_mode(f64(0.5), f64(0.5), f64(1.0), f64(1.0)))
+    out[6] = f64(laws.bond_failure_mode(f64(1.0), f64(0.5)))
+    out[7] = f64(laws.bond_failure_mode(f64(0.5), f64(2.0)))
+    out[8] = f64(laws.bond_failure_mode(f64(0.5), f64(0.5)))
     n = wp.vec3d(f64(0.0), f64(0.0), f64(1.0))
     vec_out[0] = laws.rotate_into_plane(wp.vec3d(f64(3.0), f64(0.0), f64(4.0)), n)
     vec_out[1] = laws.local_damping(wp.vec3d(f64(2.0), f64(-2.0), f64(2.0)), wp.vec3d(f64(1.0), f64(1.0), f64(0.0)), f64(0.7))

@@ -187,10 +187,10 @@ def eval_bonds(bond_a: wp.array(dtype=wp.int32), bond_b: wp.array(dtype=wp.int32
             mt_b = parallel_bond_twist_moment(follow_normal(bond_mt[k], n), dtheta, n, p.ks_bar, polar)
             mb_b = parallel_bond_bending_moment(follow_contact_plane(bond_mb[k], n, spin), dtheta, n, p.kn_bar, inertia)
             sigma, tau = parallel_bond_stresses(fn_b, fs_b, mt_b, mb_b, rbar)
-            new_mode = bond_failure_mode(sigma, tau, p.sigma_c, p.tau_c)
             ratio_t = sigma / p.sigma_c
             ratio_s = tau / p.tau_c
             bond_ratio[k] = wp.max(ratio_t, ratio_s)
+            new_mode = bond_failure_mode(ratio_t, ratio_s)
             if p.yield_on != 0 and new_mode == MODE_INTACT:
                 # a yielding bond breaks once its plastic deformation adds up to 1 - yield_ratio (laws.ductile_failure)
                 plastic = (bond_plastic[k] + plastic_excess(sigma, p.sigma_c, p.yield_ratio)

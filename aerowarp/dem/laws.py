@@ -158,10 +158,9 @@ def failure_mode(ratio_tension: f64, ratio_shear: f64) -> int:
 
 
 @wp.func
-def bond_failure_mode(sigma: f64, tau: f64, sigma_c: f64, tau_c: f64) -> int:
-    """0 intact, 1 tension (sigma >= sigma_c), 2 shear (tau >= tau_c); the larger ratio wins."""
-    ratio_t = sigma / sigma_c
-    ratio_s = tau / tau_c
+def bond_failure_mode(ratio_t: f64, ratio_s: f64) -> int:
+    """0 intact, 1 tension, 2 shear from a bond's tensile and shear load ratios (sigma / sigma_c, tau / tau_c) [1]:
+    it breaks when either reaches 1, in the mode of the larger (:func:`failure_mode`)."""
     if ratio_t >= f64(1.0) or ratio_s >= f64(1.0):
         return failure_mode(ratio_t, ratio_s)
     return MODE_INTACT
