@@ -501,10 +501,9 @@ g ~ ln(v / s0) (relative errors) where |v| >> s0, linear (absolute errors of 1 /
 
 The replicates' mean of g carries their measurement noise through g's curvature (Jensen: a bias g''(v) sigma^2 / 2
 that the noise-free model does not share), and where the values are small (unloading, the elastic start of a test
-that densifies to 15x its yield stress) that noise is as large as they are. At 2 % of the scale, with the
-hidden-effect benchmark's noise of 2 % of it, the bias reached a third of a point's standard error and six of 20
-data sets with nothing hidden raised an "unexplained residual" (load-bearing model, 16 model seeds); at 10 % it
-is near a tenth, and three of 20 do (benchmarks/README.md, "Diagnosis")."""
+that densifies to 15x its yield stress) that noise is as large as they are: the floor sits above it. With the
+hidden-effect benchmark's noise of 2 % of the scale the bias is a third of a point's standard error at a floor of
+2 %, near a tenth at 10 % (``tests/test_diagnose.py``; the false alarms it raised: benchmarks/README.md, "Diagnosis")."""
 
 
 def log_transform(values, floor: float) -> np.ndarray:
