@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded_coefficient, drop_p_value, format_report,
-                                   linear_diagnosis, needs_refinement, orthonormal_basis, project_out,
+                                   fitted_signature_term, linear_diagnosis, needs_refinement, orthonormal_basis, project_out,
                                    refine_best_candidate, signature_alignment, signature_reliability)
 from aerowarp.fit.error_measures import overall_error
 from aerowarp.fit.regimes import densification_onset, detect_regimes
@@ -419,3 +419,25 @@ def test_only_a_reliable_candidate_fitted_away_from_its_secant_is_re_measured():
     named = {"verdict": {"kind": "effect", "effect": "densify", "text": "missing effect: densify"},
              "candidates": [dict(row, effect="densify")]}
     assert refine_best_candidate(named, CANDIDATES, None, None)["refinements"] == []
+
+
+def test_the_segments_after_a_fitted_candidate_count_its_signatures_seed_noise():
+    """A real effect at 3x its probe, its signature measured on 8 seeds whose trajectories decorrelate: fitting the
+    noisy seed mean leaves 3x its seed noise in the residual. Counted (the candidate carries its seed deviations) the
+    effect is named; not counted (the same signature without them) that noise reads as an unexplained residual."""
+    rng = np.random.default_rng(26)
+    truth = [10.0 * v for v in CANDIDATES[2].signature]
+    verdicts = {"counted": [], "ignored": []}
+    for _ in range(20):
+        residual, terms = _estimated_noise_case(rng)
+        residual = [r + 3.0 * t for r, t in zip(residual, truth)]
+        mean, deviations = _seed_signature(rng, truth, scale=8.0)
+        for key, devs in (("counted", deviations), ("ignored", None)):
+            report = linear_diagnosis(blocks(), residual, BASE, [Candidate("hump", mean, seed_deviations=devs), CANDIDATES[1]],
+                                      variance_terms=terms)
+            verdicts[key].append(report["verdict"]["kind"])
+    assert np.mean([v == "effect" for v in verdicts["counted"]]) >= 0.9
+    assert np.mean([v == "unexplained" for v in verdicts["ignored"]]) >= 0.5
+    term = fitted_signature_term(Candidate("hump", mean, seed_deviations=deviations), 3.0)
+    assert term.dof == 7 and np.allclose(term.rows[0], 3.0 * np.concatenate(deviations[0]) / np.sqrt(8 * 7))
+    assert fitted_signature_term(Candidate("hump", mean), 3.0) is None

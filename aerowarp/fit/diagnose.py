@@ -42,8 +42,10 @@ Method (linear, with common random numbers):
    cubic of what the fit leaves (fixed directions, the fitted columns projected out) are t-tested the
    same way, Bonferroni over all segments;
 7. verdict: the best candidate when it is significant and no segment stays significant after it is
-   added; "unexplained residual in regime X" when a segment (X its regime) stays significant after the
-   best candidate, or is significant after the base re-tune while no candidate is; else "no significant
+   added (those segments' noise counts the candidate's own signature noise times its fitted coefficient,
+   :func:`fitted_signature_term`: what fitting a noisy signature leaves of a real effect); "unexplained
+   residual in regime X" when a segment (X its regime) stays significant after the best candidate, or is
+   significant after the base re-tune while no candidate is; else "no significant
    missing effect", naming the candidates the design cannot resolve and, from their ``shows_in``, the tests
    the dataset lacks in which they would show. A named candidate whose size the first-order model cannot
    predict (beyond ``FIRST_ORDER_REACH`` probe strengths, or a predicted error that rises) is flagged, and one
@@ -235,6 +237,17 @@ class NoiseEstimate:
         return {"t": t, "dof": dof, "p": p}
 
 
+def fitted_signature_term(candidate: Candidate, coefficient: float) -> VarianceTerm | None:
+    """The noise a fitted candidate leaves in the residual (step 7): its signature is a mean over K signature seeds,
+    s = s_true + e, so with the effect really present at coefficient a the residual carries a s_true, and what fitting
+    s leaves of it, a (s_true - s) = -a e, is the signature's seed noise times a (K - 1 dof; None without seeds).
+    It is independent of the data's and the model seeds' noise (other specimens, other seeds)."""
+    if candidate.seed_deviations is None or len(candidate.seed_deviations) < 2 or coefficient == 0.0:
+        return None
+    stacked = np.vstack([_stack(deviation) for deviation in candidate.seed_deviations])
+    return mean_deviation_term(coefficient * stacked, f"signature of {candidate.name}: {stacked.shape[0]} seeds x {coefficient:.3g}")
+
+
 def residual_segments(blocks: Sequence[Block], whiten: Whitener, basis: np.ndarray, z: np.ndarray,
                       noise: NoiseEstimate) -> list[dict]:
     """Two-sided t-tests of what ``basis`` (re-tuned base parameters, a fitted candidate) leaves in each
@@ -390,7 +403,10 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     segments_after = None
     if rows and rows[0]["significant"]:
         best_basis = orthonormal_basis(np.column_stack([jb, rows[0]["_s"]]))
-        segments_after = residual_segments(blocks, whiten, best_basis, z, noise)
+        best = next(c for c in candidates if c.name == rows[0]["effect"])
+        left_noise = fitted_signature_term(best, rows[0]["coefficient"]) if variance_terms is not None else None
+        noise_after = noise if left_noise is None else NoiseEstimate(whiten, blocks, [*variance_terms, left_noise])
+        segments_after = residual_segments(blocks, whiten, best_basis, z, noise_after)
     for row in rows:
         row.pop("_ps")
         row.pop("_s")
