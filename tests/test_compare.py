@@ -158,3 +158,17 @@ def test_the_noise_level_is_the_error_the_measured_scatter_alone_gives():
     assumed = Comparison(None, [], [block], [np.full(5, 10.0)], [], [], {})      # one model seed: sigma = 3 Pa in all
     assert assumed.noise_level() == pytest.approx(0.3)
 
+
+
+def test_the_systematic_error_is_what_the_error_has_beyond_the_noise():
+    """The same block with noise RMS 1 Pa (relative 0.1): a model 2 Pa off everywhere has an error of 0.2 and 0.3 off
+    together, sqrt(0.2^2 - 0.1^2) beyond the noise; a model within the noise has no systematic error."""
+    x = np.linspace(0.0, 0.3, 5)
+    deviations = np.array([[1.0] * 5, [-1.0] * 5, [1.0] * 5, [-1.0] * 5])
+    block = Block("t", "stress_pa", "curve", x, x, np.full(5, 10.0), np.full(5, 3.0), 0.0, np.array(["yield"] * 5), 10.0,
+                  replicate_deviations=deviations)
+    off = Comparison(None, [], [block], [np.full(5, 8.0)], [], [], {}, model_variance=[np.full(5, 2.0 / 3.0)])
+    assert off.error() == pytest.approx(0.2)
+    assert off.systematic_error() == pytest.approx(np.sqrt(0.2 ** 2 - 0.1 ** 2))
+    close = Comparison(None, [], [block], [np.full(5, 10.05)], [], [], {}, model_variance=[np.full(5, 2.0 / 3.0)])
+    assert close.systematic_error() == 0.0 < close.error()

@@ -11,6 +11,7 @@ import pytest
 
 from aerowarp.cli import selftest_cmd
 from aerowarp.effects.base import REGIMES, list_effects
+from aerowarp.errors import InputError
 from aerowarp.fit import selftest
 from aerowarp.fit.cache import RunCache
 from aerowarp.fit.executor import Executor
@@ -36,9 +37,10 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
     assert all(c["hidden"] is None or "best_candidate_correct" in c for c in cases)
     summary = summarize(cases)
     assert set(summary) >= {"top1_accuracy", "top1_accuracy_resolvable", "median_error_drop",
-                            "median_error_drop_with_observables", "within_noise_after_add_effect", "false_positive_rate",
-                            "outside"}
+                            "median_error_drop_with_observables", "median_systematic_error_drop", "within_noise_after_add_effect",
+                            "false_positive_rate", "outside"}
     assert all(c["noise_level"] > 0 for c in cases if "error_after" in c)
+    assert all(c["systematic_error_after"] <= c["error_after"] for c in cases if "error_after" in c)
 
 
 @pytest.mark.slow
@@ -92,3 +94,17 @@ def test_the_right_regimes_are_those_an_outside_mechanism_breaks_or_else_its_mos
                {"case": 8, "hidden": UNIFORM_PARTICLES, "verdict": "unexplained", "regime": "elastic"}]
     outcome = summarize(results, {7: rows, 8: rows})["outside"]
     assert [o["correct"] for o in outcome] == [True, False]
+
+
+def test_a_different_draw_seed_draws_disjoint_specimens_and_too_many_replicates_are_refused(tmp_path):
+    """More null data sets for the false-positive rate must not repeat a main run's: with another ``seed`` no specimen
+    structure seed is shared; within a draw the cases' specimens are disjoint as long as a case has its own seeds."""
+    def specimens(cases):
+        return [set(range(c.data_seed, c.data_seed + selftest.REPLICATES)) for c in cases]
+    main, more = specimens(make_cases(2, 3, 2, seed=0)), specimens(make_cases(0, 20, 0, seed=1))
+    assert not set().union(*main) & set().union(*more)
+    for draw in (main, more):
+        assert sum(map(len, draw)) == len(set().union(*draw))
+    with pytest.raises(InputError, match="replicates"):
+        selftest.write_dataset(tmp_path, make_cases(0, 1, 0)[0], model_scene(), None, replicates=selftest.DATA_SEEDS_PER_CASE + 1)
+    assert not any(tmp_path.iterdir())

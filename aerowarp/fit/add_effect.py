@@ -43,6 +43,7 @@ class AddEffectOutcome:
                 "base_changes": self.base_changes, "error_before": self.before.error(), "error_after": self.after.error(),
                 "error_all_before": self.before.error(observables=True), "error_all_after": self.after.error(observables=True),
                 "noise_level": self.after.noise_level(), "noise_level_all": self.after.noise_level(observables=True),
+                "systematic_error_before": self.before.systematic_error(), "systematic_error_after": self.after.systematic_error(),
                 "by_test": {k: {"before": before["tests"][k]["relative_rms"], "after": after["tests"].get(k, {}).get("relative_rms")}
                             for k in before["tests"]},
                 "by_regime": {k: {"before": before["regimes"][k]["relative_rms"], "after": after["regimes"].get(k, {}).get("relative_rms")}
@@ -64,6 +65,9 @@ class AddEffectOutcome:
         verb = "fell" if s["error_after"] <= s["error_before"] else "rose"
         lines.append(f"error {verb} from {s['error_before']:.3f} to {s['error_after']:.3f} (mean relative RMS over tests; "
                      f"noise level {s['noise_level']:.3f}, the error the measured scatter alone gives on average)")
+        lines.append(f"beyond the noise: {s['systematic_error_before']:.3f} before, {s['systematic_error_after']:.3f} after"
+                     + (f" ({1.0 - s['systematic_error_after'] / s['systematic_error_before']:.0%} of it removed)"
+                        if s["systematic_error_before"] > 0 else " (the model was within the noise)"))
         if s["by_observable"]:
             verb = "fell" if s["error_all_after"] <= s["error_all_before"] else "rose"
             lines.append(f"error {verb} from {s['error_all_before']:.3f} to {s['error_all_after']:.3f} "

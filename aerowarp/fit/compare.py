@@ -28,7 +28,7 @@ from ..jsonable import dumps, jsonable
 from ..lab import compression
 from ..scene import Scene, parse_scene, section_types
 from .cache import run_key
-from .error_measures import overall_error, regime_errors
+from .error_measures import overall_error, regime_errors, systematic_error
 from .executor import Executor, Job
 from .residuals import Block
 from .targets import NoiseModel, Target, build_targets, simulated_targets, skipped_tests
@@ -226,18 +226,28 @@ class Comparison:
         and every observable curve."""
         return overall_error(self.blocks, self.residuals, observables)
 
-    def noise_level(self, observables: bool = False) -> float:
-        """The headline error [1] the measured scatter alone gives on average (:meth:`error` of a residual whose RMS is
-        the noise): data variance plus the model's seed-mean variance, or, with one model seed, the blocks' own
-        assumption that the model scatters like one more specimen. An error at or below it is within the noise; with
-        the heavy-tailed scatter of small specimens a typical pure-noise error is below it."""
-        noise_rms = []
+    def noise_rms(self) -> list[np.ndarray]:
+        """Per block, the RMS [unit] a residual of pure noise has at each point: the data mean's variance plus the
+        model's seed-mean variance, or, with one model seed, the blocks' own assumption that the model scatters like
+        one more specimen."""
+        out = []
         for k, block in enumerate(self.blocks):
             data = block.data_variance()
             model = (self.model_variance[k] if self.model_variance is not None
                      else np.maximum(np.asarray(block.sigma, float) ** 2 - data, 0.0))
-            noise_rms.append(np.sqrt(data + model))
-        return overall_error(self.blocks, noise_rms, observables)
+            out.append(np.sqrt(data + model))
+        return out
+
+    def noise_level(self, observables: bool = False) -> float:
+        """The headline error [1] the measured scatter alone gives on average (:meth:`error` of a residual whose RMS is
+        :meth:`noise_rms`). An error at or below it is within the noise; with the heavy-tailed scatter of small
+        specimens a typical pure-noise error is below it."""
+        return overall_error(self.blocks, self.noise_rms(), observables)
+
+    def systematic_error(self, observables: bool = False) -> float:
+        """The headline error [1] beyond the noise (:func:`~aerowarp.fit.error_measures.systematic_error`): what a
+        better model could still remove."""
+        return systematic_error(self.blocks, self.residuals, self.noise_rms(), observables)
 
     def features(self) -> list[dict]:
         rows = []

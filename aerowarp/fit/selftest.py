@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..effects.base import Effect, get_effect, list_effects, register_effect
+from ..errors import InputError
 from ..scene import parse_scene
 from .cache import RunCache
 from .executor import Executor
@@ -110,8 +111,18 @@ class Case:
     data_seed: int
 
 
+DATA_SEED_BASE = 1000
+"""Structure seed [1] of the first case's first replicate specimen: above the model's and its signatures' seeds."""
+DATA_SEEDS_PER_CASE = 17
+DATA_SEEDS_PER_DRAW = 100_000
+"""Data structure seeds [1] a draw (``seed``) spans: draws with different seeds share no specimen."""
+
+
 def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: int = 0, effects=None) -> list[Case]:
-    """Cases covering every library effect ``n_per_effect`` times, ``n_null`` null cases and ``outside`` outside-library ones."""
+    """Cases covering every library effect ``n_per_effect`` times, ``n_null`` null cases and ``outside`` outside-library
+    ones. Case k's specimens have the structure seeds from DATA_SEED_BASE + DATA_SEEDS_PER_DRAW seed + 17 k on, so two
+    designs with the same ``seed`` share the specimens (and the noise) of their equal case indices, and a different
+    ``seed`` draws new ones (e.g. more null data sets, disjoint from a main run's)."""
     rng = np.random.default_rng(seed)
     cases = []
     names = [e.name for e in list_effects() if e.name != OUTSIDE] if effects is None else list(effects)
@@ -130,7 +141,7 @@ def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: i
             strength = float(np.clip(strength, lo, hi if hi < math.inf else 1e300))
             if name == "prune_dead_ends":
                 strength = min(strength, 0.6)   # keep most of a small, nearly loop-free specimen
-        cases.append(Case(k, name, strength, data_seed=1000 + 17 * k))
+        cases.append(Case(k, name, strength, data_seed=DATA_SEED_BASE + DATA_SEEDS_PER_DRAW * seed + DATA_SEEDS_PER_CASE * k))
     return cases
 
 
@@ -216,6 +227,9 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
     from ..lab.cyclic import turning_points
     from .compare import run_scenes
     from .residuals import path_coordinate
+    if not 1 <= replicates <= DATA_SEEDS_PER_CASE:
+        raise InputError("selftest", "replicates", f"is {replicates}; a case has {DATA_SEEDS_PER_CASE} specimen seeds",
+                         f"ask for 1 to {DATA_SEEDS_PER_CASE} replicates")
     folder.mkdir(parents=True, exist_ok=True)
     hidden = hidden_overrides(scene, case.effect, case.strength)
     scenes, names = [], []
@@ -289,6 +303,9 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
         before_all, after_all = outcome.before.error(observables=True), outcome.after.error(observables=True)
         out["error_drop_with_observables"] = 1.0 - after_all / before_all if before_all > 0 else 0.0
         out["noise_level"] = outcome.after.noise_level()
+        out["systematic_error_before"], out["systematic_error_after"] = outcome.before.systematic_error(), outcome.after.systematic_error()
+        out["systematic_error_drop"] = (1.0 - out["systematic_error_after"] / out["systematic_error_before"]
+                                        if out["systematic_error_before"] > 0 else None)
         out["fitted_strength"] = outcome.strength
     out["seconds"] = time.perf_counter() - started
     return out
@@ -353,6 +370,7 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
     named = [r for r in effect_cases if "error_drop" in r and r["correct"]]
     drops = [r["error_drop"] for r in named]
     drops_all = [r["error_drop_with_observables"] for r in named]
+    drops_systematic = [r["systematic_error_drop"] for r in named if r.get("systematic_error_drop") is not None]
     resolvable = [r for r in effect_cases if r["hidden"] not in r.get("not_resolvable", [])]
     per_effect: dict[str, list] = {}
     for r in effect_cases:
@@ -366,6 +384,7 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
         "resolvable_cases": len(resolvable),
         "median_error_drop": float(np.median(drops)) if drops else None,
         "median_error_drop_with_observables": float(np.median(drops_all)) if drops_all else None,
+        "median_systematic_error_drop": float(np.median(drops_systematic)) if drops_systematic else None,
         "within_noise_after_add_effect": float(np.mean([r["error_after"] <= r["noise_level"] for r in named])) if named else None,
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
         "outside": [{"mechanism": r["hidden"], "verdict": r["verdict"], "regime": r["regime"],
