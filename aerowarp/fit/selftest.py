@@ -114,15 +114,16 @@ class Case:
 DATA_SEED_BASE = 1000
 """Structure seed [1] of the first case's first replicate specimen: above the model's and its signatures' seeds."""
 DATA_SEEDS_PER_CASE = 17
+"""Structure seeds [1] each case owns: its replicate specimens take the first ``replicates`` of them."""
 DATA_SEEDS_PER_DRAW = 100_000
 """Data structure seeds [1] a draw (``seed``) spans: draws with different seeds share no specimen."""
 
 
 def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: int = 0, effects=None) -> list[Case]:
     """Cases covering every library effect ``n_per_effect`` times, ``n_null`` null cases and ``outside`` outside-library
-    ones. Case k's specimens have the structure seeds from DATA_SEED_BASE + DATA_SEEDS_PER_DRAW seed + 17 k on, so two
-    designs with the same ``seed`` share the specimens (and the noise) of their equal case indices, and a different
-    ``seed`` draws new ones (e.g. more null data sets, disjoint from a main run's)."""
+    ones. Case k's specimens have the structure seeds from DATA_SEED_BASE + DATA_SEEDS_PER_DRAW seed +
+    DATA_SEEDS_PER_CASE k on, so two designs with the same ``seed`` share the specimens (and the noise) of their equal
+    case indices, and a different ``seed`` draws new ones (e.g. more null data sets, disjoint from a main run's)."""
     rng = np.random.default_rng(seed)
     cases = []
     names = [e.name for e in list_effects() if e.name != OUTSIDE] if effects is None else list(effects)
