@@ -9,7 +9,8 @@ from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded
 from aerowarp.fit.error_measures import overall_error
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
-from aerowarp.fit.verdict import loading_note, missing_designs, reach_note, segment_fit, sizing_note, unresolvable_advice
+from aerowarp.fit.verdict import (ambiguity_groups, drop_difference_sd, loading_note, missing_designs, reach_note, segment_fit,
+                                  sizing_note, unresolvable_advice)
 
 X = np.linspace(0.0, 0.8, 120)
 LABELS = np.where(X < 0.04, "elastic", np.where(X < 0.6, "plateau", "densification"))
@@ -441,3 +442,26 @@ def test_the_segments_after_a_fitted_candidate_count_its_signatures_seed_noise()
     term = fitted_signature_term(Candidate("hump", mean, seed_deviations=deviations), 3.0)
     assert term.dof == 7 and np.allclose(term.rows[0], 3.0 * np.concatenate(deviations[0]) / np.sqrt(8 * 7))
     assert fitted_signature_term(Candidate("hump", mean), 3.0) is None
+
+
+def test_the_spread_of_two_candidates_t2_drops_is_what_the_noise_gives_and_sets_the_ambiguity_margin():
+    """Two unit signatures at cosine 0.8 and a residual 5 sigma along their bisector, plus unit noise: the difference
+    of their t^2 drops scatters by drop_difference_sd (Monte Carlo), several times the fixed margin of 4, so the noise
+    cannot tell them apart and they form a group; candidates t = 20 and 8.6 apart stay separate."""
+    rng = np.random.default_rng(27)
+    cos = 0.8
+    a = np.array([1.0, 0.0])
+    b = np.array([cos, np.sqrt(1 - cos ** 2)])
+    signal = 5.0 * (a + b) / np.linalg.norm(a + b)
+    draws = [signal + rng.normal(size=2) for _ in range(4000)]
+    differences = [(a @ z) ** 2 - (b @ z) ** 2 for z in draws]
+    t = a @ signal
+    assert np.std(differences) == pytest.approx(drop_difference_sd(t, b @ signal, cos), rel=0.1)
+    assert drop_difference_sd(t, b @ signal, cos) > 4.0
+
+    def row(name, t_value, direction):
+        return {"effect": name, "t": t_value, "chi2_drop": t_value ** 2, "significant": True, "_ps": direction, "shows_in": ()}
+    close = [row("granular", 5.3, a), row("close_dead_ends", 4.7, b)]
+    assert ambiguity_groups(close, 4.0)[0]["effects"] == ["granular", "close_dead_ends"]
+    apart = [row("prune", 20.0, a), row("plasticity", 8.6, b)]
+    assert [g["effects"] for g in ambiguity_groups(apart, 4.0)] == [["prune"], ["plasticity"]]

@@ -35,7 +35,8 @@ Method (linear, with common random numbers):
    with the Welch-Satterthwaite effective dof; the p-value is one-sided where the null is a bound
    (every built-in effect), Bonferroni over all the candidates. Its best coefficient a_k is clipped to the
    physical bounds, and its "t^2 drop" is the chi^2 it removes in units of the measured noise;
-5. candidates whose drops differ by less than ``ambiguity_chi2`` and whose projected signatures point
+5. candidates whose drops differ by less than ``ambiguity_chi2``, or than twice the noise's spread of that
+   difference (:func:`~aerowarp.fit.verdict.drop_difference_sd`), and whose projected signatures point
    the same way form an ambiguity group; the extra test that separates two of them is a test design
    in which one shows and the other does not;
 6. residual segments: in each (test, regime) segment the level and the Legendre slope, curvature and

@@ -278,7 +278,6 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
     report = diagnose(scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds)
     verdict = report["verdict"]
     group = verdict.get("ambiguity_group") or ([verdict["effect"]] if verdict.get("effect") else [])
-    strict_group = group if verdict["kind"] == "effect" else []
     out = {"case": case.index, "hidden": case.effect, "strength": case.strength, "verdict": verdict["kind"],
            "named": verdict.get("effect"), "partial": verdict.get("partial_candidate"), "group": group, "regime": verdict.get("regime"),
            "verdict_text": verdict["text"],
@@ -293,7 +292,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
     elif case.effect in OUTSIDE_MECHANISMS:
         out["correct"] = verdict["kind"] != "effect"
     else:
-        out["correct"] = case.effect in strict_group
+        out["correct"] = verdict["kind"] == "effect" and verdict["effect"] == case.effect   # named, or first of its group
         out["best_candidate_correct"] = case.effect in group
     if add and verdict["kind"] == "effect":
         named = verdict["effect"]

@@ -4,6 +4,7 @@ cannot resolve and which test would, an effect the first-order model cannot size
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
@@ -11,9 +12,18 @@ import numpy as np
 from ..protocols.quasi_static import QUASI_STATIC_LIMIT
 
 
+def drop_difference_sd(t_a: float, t_b: float, cosine: float) -> float:
+    """Standard deviation [1] of the difference t_a^2 - t_b^2 of two candidates' t^2 drops under the noise: to first
+    order d(t_a^2 - t_b^2) = 2 t_a dt_a - 2 t_b dt_b, each dt of unit variance, correlated by the cosine of the two
+    projected signatures."""
+    return 2.0 * math.sqrt(max(t_a ** 2 + t_b ** 2 - 2.0 * t_a * t_b * cosine, 0.0))
+
+
 def ambiguity_groups(rows: list[dict], ambiguity_chi2: float, designs_present: Sequence[str] = ()) -> list[dict]:
-    """Groups of significant candidates whose chi^2 drops lie within ``ambiguity_chi2`` of the group's best
-    and whose projected signatures point the same way (|cos| > 0.5), with the extra test separating each pair."""
+    """Groups of significant candidates whose projected signatures point the same way (|cos| > 0.5) and whose
+    chi^2 drops lie within ``ambiguity_chi2`` of the group's best, or within two standard deviations of the drops'
+    difference (:func:`drop_difference_sd`: with strong signals a fixed margin would separate candidates the noise
+    cannot), with the extra test separating each pair."""
     groups, used = [], set()
     significant = [row for row in rows if row["significant"]]
     for lead in significant:
@@ -24,7 +34,8 @@ def ambiguity_groups(rows: list[dict], ambiguity_chi2: float, designs_present: S
             if other is lead or other["effect"] in used:
                 continue
             cos = _cosine(lead["_ps"], other["_ps"])
-            if lead["chi2_drop"] - other["chi2_drop"] < ambiguity_chi2 and abs(cos) > 0.5:
+            margin = max(ambiguity_chi2, 2.0 * drop_difference_sd(lead["t"], other["t"], cos))
+            if lead["chi2_drop"] - other["chi2_drop"] < margin and abs(cos) > 0.5:
                 members.append(other)
         used.update(m["effect"] for m in members)
         separations = []
