@@ -20,8 +20,9 @@ def register(subparsers) -> None:
     parser.add_argument("--per-effect", type=int, default=1, help="cases per library effect (default 1)")
     parser.add_argument("--null", type=int, default=2, help="null cases (default 2)")
     parser.add_argument("--outside", type=int, default=1, help="outside-library cases (default 1)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the case draw: the hidden strengths and the specimens' structure seeds "
-                        "(another seed: data sets disjoint from the default draw's)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the case draw: the hidden strengths and the specimens' structure seeds "
+                             "(another seed: data sets disjoint from the default draw's)")
     parser.add_argument("--effects", default=None, metavar="NAME,NAME", help="only these hidden effects")
     parser.add_argument("--replicates", type=int, default=DEFAULT_REPLICATES,
                         help=f"replicate specimens per synthetic test (default {DEFAULT_REPLICATES})")
@@ -53,11 +54,15 @@ def run(args) -> int:
                        observed=tuple(o.strip() for o in args.observables.split(",") if o.strip()))
     for r in out["cases"]:
         print(f"case {r['case']:2d} hidden={r['hidden'] or 'none':<26} strength={r['strength']:<8.3g} verdict={r['verdict']:<11} "
-              f"named={r['named'] or '-':<26} {'OK ' if r['correct'] else 'BAD'} drop={r.get('error_drop', float('nan')):.2f} "
-              f"beyond-noise drop={r.get('systematic_error_drop') if r.get('systematic_error_drop') is not None else float('nan'):.2f} "
+              f"named={r['named'] or '-':<26} {'OK ' if r['correct'] else 'BAD'} drop={_or_nan(r.get('error_drop')):.2f} "
+              f"beyond-noise drop={_or_nan(r.get('systematic_error_drop')):.2f} "
               f"top={r['top_candidates'][:2]}")
     print(json.dumps(out["summary"], indent=2))
     print(f"{out['seconds']:.0f} s", file=sys.stderr)
     if args.json:
         args.json.write_text(json.dumps(out, indent=2, default=str) + "\n")
     return 0
+
+
+def _or_nan(value) -> float:
+    return float("nan") if value is None else float(value)
