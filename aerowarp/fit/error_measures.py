@@ -59,25 +59,18 @@ def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> d
             "observables": {k: finish(v) for k, v in by_observable.items()}}
 
 
-def _mean_squares(blocks: Sequence[Block], values: Sequence[np.ndarray], observables: bool) -> dict:
-    """Per test (stress curves and features) and, with ``observables``, per observable curve: the mean square of
-    ``values`` relative to each block's scale [1]."""
-    sums: dict = {}
-    for block, v in zip(blocks, values):
-        if is_observable_curve(block) and not observables:
-            continue
-        key = ("observable", block.quantity) if is_observable_curve(block) else ("test", block.test_id)
-        rel = np.asarray(v, float) / block.scale if block.scale > 0 else np.asarray(v, float)
-        total, n = sums.get(key, (0.0, 0))
-        sums[key] = (total + float(np.sum(rel ** 2)), n + int(rel.size))
-    return {key: total / max(n, 1) for key, (total, n) in sums.items()}
+def _headline_rms(errors: dict, observables: bool) -> dict:
+    """{(table, name): relative RMS error [1]} of the tests in :func:`regime_errors`'s ``errors``, and with
+    ``observables`` of each observable curve: the entries the headline error averages."""
+    keys = ("tests", "observables") if observables else ("tests",)
+    return {(key, name): entry["relative_rms"] for key in keys for name, entry in errors[key].items()}
 
 
 def overall_error(blocks: Sequence[Block], residuals: Sequence[np.ndarray], observables: bool = False) -> float:
     """The headline error [1]: the mean over tests of each test's relative RMS error (stress curves and features);
     with ``observables``, the mean over those and each observable curve's (lateral strain, broken bonds, ...)."""
-    squares = _mean_squares(blocks, residuals, observables)
-    return float(np.mean(np.sqrt(list(squares.values())))) if squares else 0.0
+    values = list(_headline_rms(regime_errors(blocks, residuals), observables).values())
+    return float(np.mean(values)) if values else 0.0
 
 
 def systematic_error(blocks: Sequence[Block], residuals: Sequence[np.ndarray], noise_rms: Sequence[np.ndarray],
@@ -86,7 +79,7 @@ def systematic_error(blocks: Sequence[Block], residuals: Sequence[np.ndarray], n
     the RMS [unit] a residual of pure noise has at each point (data and model scatter), averaged like
     :func:`overall_error`. Noise adds in quadrature to a systematic misfit, so this is the part of the error a better
     model can remove; it is 0 where the error is within the noise."""
-    squares = _mean_squares(blocks, residuals, observables)
-    noise = _mean_squares(blocks, noise_rms, observables)
-    values = [math.sqrt(max(squares[key] - noise[key], 0.0)) for key in squares]
+    error = _headline_rms(regime_errors(blocks, residuals), observables)
+    noise = _headline_rms(regime_errors(blocks, noise_rms), observables)
+    values = [math.sqrt(max(error[key] ** 2 - noise[key] ** 2, 0.0)) for key in error]
     return float(np.mean(values)) if values else 0.0
