@@ -50,9 +50,10 @@ def test_the_outside_effects_right_regimes_are_the_designs_regimes(tmp_path):
     with outside_registered(), Executor(backend="serial", cache=RunCache(tmp_path / "cache"), progress=False) as executor:
         signature = outside_signature(model_scene(), executor, tmp_path, hidden_overrides(model_scene(), OUTSIDE, 0.9),
                                       model_seeds=2, replicates=3)
-    assert signature and len({row["regime"] for row in signature}) == len(signature) <= len(REGIMES)
+    places = set(REGIMES) | {f"feature:{name}" for name in selftest.AS_MADE_FEATURES}   # a feature is its own segment
+    assert signature and len({row["regime"] for row in signature}) == len(signature) <= len(places)
     assert [row["p_corrected"] for row in signature] == sorted(row["p_corrected"] for row in signature)
-    assert right_regimes(signature) and set(right_regimes(signature)) <= set(REGIMES)
+    assert right_regimes(signature) and set(right_regimes(signature)) <= places
     assert OUTSIDE not in [e.name for e in list_effects()]   # registered only while the self-test runs
 
 
@@ -108,3 +109,27 @@ def test_a_different_draw_seed_draws_disjoint_specimens_and_too_many_replicates_
     with pytest.raises(InputError, match="replicates"):
         selftest.write_dataset(tmp_path, make_cases(0, 1, 0)[0], model_scene(), None, replicates=selftest.DATA_SEEDS_PER_CASE + 1)
     assert not any(tmp_path.iterdir())
+
+
+def test_the_synthetic_data_measure_the_as_made_surface_area_which_only_a_structure_change_moves(tmp_path):
+    """Each synthetic dataset carries the BET surface area of its specimens before the test (thesis Table 4, 0 %): a
+    bond law leaves it as it is (the same noise draw gives the same values), more uniform particles raise it (area
+    per mass ~ <R^2>/<R^3>), and the diagnosis compares it with the model's first row."""
+    from aerowarp.fit.compare import load_targets
+    scene = model_scene()
+
+    def as_made(effect, strength):
+        case = selftest.Case(0, effect, strength, data_seed=selftest.DATA_SEED_BASE)
+        dataset = selftest.write_dataset(tmp_path / str(effect), case, scene, executor, replicates=2)
+        lead = load_targets(dataset)[0]
+        block = next(b for b in lead.blocks if b.quantity == "bet_surface_area_m2_per_kg")
+        assert block.kind == "feature" and block.strain.tolist() == [0.0]
+        return float(block.measured[0])
+
+    with outside_registered(), Executor(backend="serial", cache=RunCache(tmp_path / "cache"), progress=False) as executor:
+        null, bond_law, uniform = as_made(None, 0.0), as_made("rolling_resistance", 0.5), as_made(UNIFORM_PARTICLES, 0.6)
+    assert bond_law == null
+    assert uniform > 1.05 * null
+    with pytest.raises(InputError, match="observables"):
+        selftest.write_dataset(tmp_path / "bad", make_cases(0, 1, 0)[0], scene, None, observed=("bet_area",))
+    assert not (tmp_path / "bad").exists()

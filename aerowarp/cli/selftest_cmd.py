@@ -8,7 +8,7 @@ from pathlib import Path
 
 DEFAULT_REPLICATES = 10   # aerowarp.fit.selftest.REPLICATES (kept literal: the CLI does not import the fit stack at start-up)
 DEFAULT_MODEL_SEEDS = 8   # aerowarp.fit.selftest.MODEL_SEEDS
-DEFAULT_OBSERVED = "lateral_strain,broken_bond_fraction"   # aerowarp.fit.selftest.OBSERVED
+DEFAULT_OBSERVED = "lateral_strain,broken_bond_fraction,bet_surface_area_m2_per_kg"   # aerowarp.fit.selftest.OBSERVED
 
 
 def register(subparsers) -> None:
@@ -35,7 +35,8 @@ def register(subparsers) -> None:
     parser.add_argument("--speed", type=float, default=None, help="platen speed [m/s] instead of the model scene's loading")
     parser.add_argument("--mass-scaling", action="store_true", help="PFC density scaling of the light balls")
     parser.add_argument("--observables", default=DEFAULT_OBSERVED, metavar="NAME,NAME",
-                        help="observables beside the stress in the synthetic curves ('' for stress only)")
+                        help="what the synthetic data measure beside the stress: curve columns, and the as-made specimens' BET "
+                             "surface area ('' for stress only)")
     parser.add_argument("--cache", type=Path, default=None, help="run-cache folder kept between invocations")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--workers", type=int, default=None)

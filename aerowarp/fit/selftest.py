@@ -29,6 +29,7 @@ import numpy as np
 
 from ..effects.base import Effect, get_effect, list_effects, register_effect
 from ..errors import InputError
+from ..lab.dataset import OBSERVABLE_COLUMNS
 from ..scene import parse_scene
 from .cache import RunCache
 from .executor import Executor
@@ -213,9 +214,13 @@ def correlated_noise(rng, x: np.ndarray, amplitude: float, length: float) -> np.
 
 REPLICATES = 10
 """Replicate specimens (structure seeds) per synthetic test."""
-OBSERVED = ("lateral_strain", "broken_bond_fraction")
-"""Observables written beside the stress in every synthetic curve (aerowarp.lab.dataset.OBSERVABLE_COLUMNS):
-the lateral strain and the acoustic-emission proxy of broken bonds; () for stress-only data."""
+OBSERVED = ("lateral_strain", "broken_bond_fraction", "bet_surface_area_m2_per_kg")
+"""What every synthetic dataset measures beside the stress: curve columns (aerowarp.lab.dataset.OBSERVABLE_COLUMNS:
+the lateral strain and the acoustic-emission proxy of broken bonds) and :data:`AS_MADE_FEATURES`; () for stress only."""
+AS_MADE_FEATURES = {"bet_surface_area_m2_per_kg": "specific_surface_area_m2_per_kg"}
+"""Features measured on each specimen before its test (measured name -> the run's curve column, read at strain 0):
+the BET specific surface area of the as-made aerogel (thesis Table 4, 0 % row). A structure that differs from the
+model's (other particles, pruned branches) shows here; a bond law cannot move it."""
 MODEL_SEEDS = 8
 """Structure seeds of the model in the diagnosis (their scatter is part of the noise)."""
 
@@ -223,11 +228,17 @@ MODEL_SEEDS = 8
 def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = REPLICATES, noise_rel: float = 0.02,
                   noise_corr: float = 0.03, points: int = 100, observed: tuple[str, ...] = OBSERVED) -> Path:
     """Simulate the case's data (hidden effect on, data seeds) and write ``dataset.toml`` + curve CSVs: stress
-    and each ``observed`` column, each with correlated noise of ``noise_rel`` of its own scale."""
+    and each ``observed`` curve column, each with correlated noise of ``noise_rel`` of its own scale, and each
+    ``observed`` as-made feature (:data:`AS_MADE_FEATURES`) of the first test's specimens, one value per specimen
+    with independent noise of ``noise_rel`` (every test's specimens have the same structure seeds)."""
     import tomli_w
     from ..lab.cyclic import turning_points
     from .compare import run_scenes
     from .residuals import path_coordinate
+    unknown = sorted(set(observed) - set(OBSERVABLE_COLUMNS) - set(AS_MADE_FEATURES))
+    if unknown:
+        raise InputError("selftest", "observables", f"{unknown[0]!r} is not a synthetic observable",
+                         f"use any of {', '.join([*OBSERVABLE_COLUMNS, *AS_MADE_FEATURES])}")
     if not 1 <= replicates <= DATA_SEEDS_PER_CASE:
         raise InputError("selftest", "replicates", f"is {replicates}; a case has {DATA_SEEDS_PER_CASE} specimen seeds",
                          f"ask for 1 to {DATA_SEEDS_PER_CASE} replicates")
@@ -240,14 +251,14 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
             names.append((test, r))
     records = run_scenes(scenes, executor, desc=f"data case {case.index}")
     rng = np.random.default_rng(case.data_seed)
-    tests = []
+    tests, as_made = [], {name: [] for name in observed if name in AS_MADE_FEATURES}
     for (test, r), record in zip(names, records):
         e = np.asarray(record["curve"]["strain"])
         x = path_coordinate(e)
         # the strain reversals stay exact, so every case's cyclic test has the same turning strains (shared model runs)
         grid = np.union1d(np.linspace(x[0], x[-1], points), x[turning_points(e)])
         columns = {"strain": np.interp(grid, x, e)}
-        for name in ("stress_pa", *observed):
+        for name in ("stress_pa", *(o for o in observed if o in OBSERVABLE_COLUMNS)):
             values = np.interp(grid, x, np.asarray(record["curve"][name], float))
             columns[name] = values + correlated_noise(rng, grid, noise_rel * float(np.max(np.abs(values))), noise_corr)
         if "broken_bond_fraction" in columns:
@@ -260,9 +271,26 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
         if r > 0:
             entry["same_as"] = f"{test['id']}_r0"
         tests.append(entry)
+        if test is DESIGN[0]:
+            for name, values in as_made.items():
+                values.append(_as_made_value(record["curve"][AS_MADE_FEATURES[name]]))
+    if as_made:   # its own generator: the curves' noise is the same with or without these features
+        noise = np.random.default_rng([case.data_seed, 1])
+        tests[0]["features"] = {"applied_strain": 0.0} | {
+            name: [float(v * (1.0 + noise_rel * noise.normal())) for v in values] for name, values in as_made.items()}
     path = folder / "dataset.toml"
     path.write_text(tomli_w.dumps({"name": f"hidden effect case {case.index}", "test": tests}))
     return path
+
+
+def _as_made_value(column) -> float:
+    """A run's first measured value of a column measured on some rows only (row 0: the as-made specimen)."""
+    values = np.asarray(column, float)
+    measured = values[np.isfinite(values)]
+    if measured.size == 0:
+        raise InputError("selftest", "protocol.surface_area_rows", "is 0: the runs measure no surface area",
+                         "leave surface_area_rows at its default, or drop bet_surface_area_m2_per_kg from the observables")
+    return float(measured[0])
 
 
 def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
