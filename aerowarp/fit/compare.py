@@ -404,10 +404,11 @@ def _safe(text: str) -> str:
 
 def error_table(errors: Mapping[str, Any]) -> str:
     """A readable table of relative RMS errors by test, by regime and by observable."""
-    lines = [f"{'where':<34}{'rel. RMS':>10}{'chi2/pt':>10}{'points':>8}"]
-    for title, key in (("test", "tests"), ("regime", "regimes"), ("observable", "observables")):
-        for name, e in sorted(errors.get(key, {}).items()):
-            lines.append(f"{title + ' ' + name:<34}{e['relative_rms']:>10.3f}{e['chi2_per_point']:>10.2f}{e['points']:>8d}")
+    rows = [(f"{title} {name}", e) for title, key in (("test", "tests"), ("regime", "regimes"), ("observable", "observables"))
+            for name, e in sorted(errors.get(key, {}).items())]
+    width = max([34] + [len(where) + 2 for where, _ in rows])
+    lines = [f"{'where':<{width}}{'rel. RMS':>10}{'chi2/pt':>10}{'points':>8}"]
+    lines += [f"{where:<{width}}{e['relative_rms']:>10.3f}{e['chi2_per_point']:>10.2f}{e['points']:>8d}" for where, e in rows]
     return "\n".join(lines)
 
 

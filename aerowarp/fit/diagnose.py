@@ -734,11 +734,11 @@ def format_report(report: dict) -> str:
     lines = [f"Diagnosis of {report.get('scene', 'the model')} ({report['points']} compared points, "
              f"{report.get('simulations', '?')} simulations)", "", "Where the model fails (relative RMS error; chi2 per point):"]
     now, retuned = report["errors"], report["errors_after_base_retune"]
-    lines.append(f"  {'':<30}{'now':>9}{'chi2/pt':>9}{'after base re-tune':>20}")
-    for key, title in (("tests", "test"), ("regimes", "regime")):
-        for name in sorted(now[key]):
-            e, r = now[key][name], retuned[key][name]
-            lines.append(f"  {title + ' ' + name:<30}{e['relative_rms']:>9.3f}{e['chi2_per_point']:>9.2f}{r['relative_rms']:>20.3f}")
+    rows = [(f"{title} {name}", now[key][name], retuned[key][name]) for key, title in (("tests", "test"), ("regimes", "regime"))
+            for name in sorted(now[key])]
+    width = max([30] + [len(where) + 2 for where, _, _ in rows])
+    lines.append(f"  {'':<{width}}{'now':>9}{'chi2/pt':>9}{'after base re-tune':>20}")
+    lines += [f"  {where:<{width}}{e['relative_rms']:>9.3f}{e['chi2_per_point']:>9.2f}{r['relative_rms']:>20.3f}" for where, e, r in rows]
     worst = (report.get("residual_segments_after_base_retune") or [None])[0]
     lines += ["", f"Misfit after re-tuning {', '.join(report['base_parameters']) or 'nothing'}: working chi2 = {report['chi2_after_base_retune']:.1f} "
               f"on {report['dof_after_base_retune']} points; most significant residual segment: "

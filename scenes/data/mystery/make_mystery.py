@@ -5,7 +5,8 @@ Run from the repository root:  python scenes/data/mystery/make_mystery.py [--wor
 It is the hidden-effect benchmark's data maker (aerowarp.fit.selftest.write_dataset): the three tests of its
 design (a cyclic compression at the reference rate, a monotonic one at 100x the rate, one at -196 °C), 10
 replicate specimens each on structure seeds 5000-5009 (the model uses 1-8), 2 % correlated noise on every
-curve (stress, lateral strain, broken-bond fraction). Deterministic: the same files on any CPU.
+curve (stress, lateral strain, broken-bond fraction), and the specimens' as-made BET surface area (2 % noise).
+Deterministic: the same files on any CPU.
 tests/test_mystery_loop.py checks that the loop in the README finds the effect, and that this script writes
 these files.
 
