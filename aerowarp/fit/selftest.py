@@ -2,7 +2,8 @@
 
 Each case makes a dataset with the simulator itself: one effect (or none: a null case) switched on at a
 random strength, on structure seeds different from the model's, with replicate specimens (one seed
-each) and correlated measurement noise added to each replicate curve. The design has three tests
+each), correlated measurement noise added to each replicate curve, and each specimen's as-made BET surface
+area (:data:`AS_MADE_FEATURES`). The design has three tests
 (§6.1): a cyclic compression at the reference rate and room temperature (unloading loops, into the
 granular regime past 60 %), a monotonic test at 100x the reference rate, and one at -196 °C. The
 model (same scene, its own structure seed, no effect) is then diagnosed against the data; where an
