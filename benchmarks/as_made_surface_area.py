@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
+from aerowarp.api import scene_protocol
+from aerowarp.effects.apply import apply_effects
 from aerowarp.effects.base import get_effect
-from aerowarp.effects.library import prune_outermost
 from aerowarp.fit.selftest import DATA_SEED_BASE, UNIFORM_PARTICLES, UNIFORM_PARTICLES_PROBE, hidden_overrides
 from aerowarp.scene import load_scene
 from aerowarp.structure.dlca import generate_dlca
-from aerowarp.structure.graph import close_dead_ends
 from aerowarp.structure.surface import specific_surface_area
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -32,14 +32,15 @@ def area_changes(scene, seeds: int) -> tuple[list[float], dict[str, list[float]]
     changes [1]."""
     skeletal = scene.get("material").skeletal_density_kg_m3
     uniform = hidden_overrides(scene, UNIFORM_PARTICLES, UNIFORM_PARTICLES_PROBE)
-    changes: dict[str, list[float]] = {"prune_dead_ends": [], "close_dead_ends": [], UNIFORM_PARTICLES: []}
+    structural = {name: scene.with_overrides(hidden_overrides(scene, name, get_effect(name).probe))
+                  for name in ("prune_dead_ends", "close_dead_ends")}
+    changes: dict[str, list[float]] = {name: [] for name in (*structural, UNIFORM_PARTICLES)}
     areas = []
     for seed in range(DATA_SEED_BASE, DATA_SEED_BASE + seeds):
         made = generate_dlca(scene.with_overrides({"structure.seed": seed}).structure)
         area = specific_surface_area(made.positions, made.radii, skeletal)
-        variants = {"prune_dead_ends": prune_outermost(made, get_effect("prune_dead_ends").probe),
-                    "close_dead_ends": close_dead_ends(made, max_gap_fraction=get_effect("close_dead_ends").probe),
-                    UNIFORM_PARTICLES: generate_dlca(scene.with_overrides(uniform | {"structure.seed": seed}).structure)}
+        variants = {name: apply_effects(s, s.get("material"), scene_protocol(s), made)[1] for name, s in structural.items()}
+        variants[UNIFORM_PARTICLES] = generate_dlca(scene.with_overrides(uniform | {"structure.seed": seed}).structure)
         for name, structure in variants.items():
             changes[name].append(specific_surface_area(structure.positions, structure.radii, skeletal) / area - 1.0)
         areas.append(area)
@@ -55,6 +56,7 @@ def main() -> None:
     print(f"as made: median {np.median(areas) / 1e3:.1f} m2/g over {args.seeds} seeds (spread {np.std(areas, ddof=1) / np.mean(areas):.1%})")
     for name, values in changes.items():
         print(f"{name:<28} median change {np.median(values):+.2%}  (seed spread {np.std(values, ddof=1):.2%})")
+
 
 if __name__ == "__main__":
     main()

@@ -218,8 +218,8 @@ REPLICATES = 10
 OBSERVED = ("lateral_strain", "broken_bond_fraction", "bet_surface_area_m2_per_kg")
 """What every synthetic dataset measures beside the stress: curve columns (aerowarp.lab.dataset.OBSERVABLE_COLUMNS:
 the lateral strain and the acoustic-emission proxy of broken bonds) and :data:`AS_MADE_FEATURES`; () for stress only."""
-AS_MADE_FEATURES = {"bet_surface_area_m2_per_kg": "specific_surface_area_m2_per_kg"}
-"""Features measured on each specimen before its test (measured name -> the run's curve column, read at strain 0):
+AS_MADE_FEATURES = {"bet_surface_area_m2_per_kg": "specific_surface_area_initial_m2_per_kg"}
+"""Features measured on each specimen before its test (measured name -> the run summary's value on its first row):
 the BET specific surface area of the as-made aerogel (thesis Table 4, 0 % row). A structure that differs from the
 model's (other particles, pruned branches) shows here; a bond law cannot move it."""
 MODEL_SEEDS = 8
@@ -274,7 +274,11 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
         tests.append(entry)
         if test is DESIGN[0]:
             for name, values in as_made.items():
-                values.append(_as_made_value(record["curve"][AS_MADE_FEATURES[name]]))
+                value = record["summary"].get(AS_MADE_FEATURES[name])
+                if value is None:
+                    raise InputError("selftest", "protocol.surface_area_rows", "is 0: the runs measure no surface area",
+                                     f"leave surface_area_rows at its default, or drop {name} from the observables")
+                values.append(float(value))
     if as_made:   # its own generator: the curves' noise is the same with or without these features
         noise = np.random.default_rng([case.data_seed, 1])
         tests[0]["features"] = {"applied_strain": 0.0} | {
@@ -282,16 +286,6 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
     path = folder / "dataset.toml"
     path.write_text(tomli_w.dumps({"name": f"hidden effect case {case.index}", "test": tests}))
     return path
-
-
-def _as_made_value(column) -> float:
-    """A run's first measured value of a column measured on some rows only (row 0: the as-made specimen)."""
-    values = np.asarray(column, float)
-    measured = values[np.isfinite(values)]
-    if measured.size == 0:
-        raise InputError("selftest", "protocol.surface_area_rows", "is 0: the runs measure no surface area",
-                         "leave surface_area_rows at its default, or drop bet_surface_area_m2_per_kg from the observables")
-    return float(measured[0])
 
 
 def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
