@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, Candidate, bounded_coefficient, drop_p_value, format_report,
+from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, RELIABILITY_TARGET, Candidate, bounded_coefficient, drop_p_value, format_report,
                                    fitted_signature_term, linear_diagnosis, needs_refinement, orthonormal_basis, project_out,
                                    refine_best_candidate, signature_alignment, signature_reliability)
-from aerowarp.fit.error_measures import overall_error
+from aerowarp.fit.error_measures import overall_error, regime_errors
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
-from aerowarp.fit.verdict import (ambiguity_groups, drop_difference_sd, loading_note, missing_designs, reach_note, segment_fit,
+from aerowarp.fit.verdict import (ambiguity_groups, decide, drop_difference_sd, loading_note, missing_designs, reach_note, segment_fit,
                                   sizing_note, unresolvable_advice)
 
 X = np.linspace(0.0, 0.8, 120)
@@ -106,6 +106,21 @@ def test_an_unexplained_verdict_says_whether_any_candidate_could_reach_the_faili
     reaching = segment_fit(residual, np.array([-0.5, -0.5, -0.5]), (0.0, np.inf))
     assert "a2 would explain 100% of it at 2 probe strengths" in reach_note(verdict, {"a2": reaching})
     assert reach_note({"kind": "none"}, {"a": reaching}) == ""
+
+
+def test_a_feature_has_its_own_error_table_row_and_its_own_words_in_a_verdict():
+    name = "bet_surface_area_m2_per_kg"
+    feature = Block("a", name, "feature", np.zeros(1), np.zeros(1), np.array([6e5]), np.array([1.2e4]), 0.0,
+                    np.array([f"feature:{name}"]), 6e5)
+    errors = regime_errors([blocks()[0], feature], [0 * X, np.array([1.2e5])])
+    assert list(errors["features"]) == [name] and errors["features"][name]["relative_rms"] == pytest.approx(0.2)
+    assert set(errors["regimes"]) == {"elastic", "plateau", "densification"}     # the stress curve's regimes only
+    assert errors["tests"]["a"]["points"] == X.size + 1                         # a test's error covers its features
+    segment = {"test": "a", "quantity": name, "regime": f"feature:{name}", "shape": "level", "t": 17.0, "p_corrected": 1e-9}
+    verdict = decide([], [], [segment], None, 0.01)
+    assert verdict["regime"] == f"feature:{name}" and verdict["text"].startswith(f"unexplained residual in feature {name} (a, t = 17.0)")
+    curve_segment = segment | {"regime": "plateau", "quantity": "stress_pa"}
+    assert decide([], [], [curve_segment], None, 0.01)["text"].startswith("unexplained residual in regime plateau (a, level, t = 17.0)")
 
 
 def test_regimes_of_a_thesis_like_curve():
@@ -313,6 +328,33 @@ def test_a_noisy_signature_whose_signal_the_residual_follows_is_named():
         assert row["signature_reliability"] < MIN_SIGNATURE_RELIABILITY and row["signature_aligned"]
         named.append(report["verdict"].get("effect") == "hump")
     assert np.mean(named) >= 0.8
+
+
+def test_a_noisy_signature_on_twice_the_seeds_is_named_more_often_than_a_clean_look_alike():
+    """The hidden effect's signature is measured with more seed noise than signal (R ~ 1.3 on 8 seeds), and a clean
+    candidate points partly its way (cosine 0.65): on 8 seeds the look-alike is named about as often as the hidden
+    effect; on 16 (step 2 re-measures a signature below RELIABILITY_TARGET on as many seeds again) the hidden one is
+    named more often and the look-alike less."""
+    look_alike = Candidate("broad", [3 * np.exp(-((X - 0.34) / 0.09) ** 2)] * 2)
+    w = Whitener(blocks())
+    hump, broad = w(CANDIDATES[2].signature), w(look_alike.signature)
+    assert hump @ broad / np.linalg.norm(hump) / np.linalg.norm(broad) == pytest.approx(0.65, abs=0.01)
+    named, reliability = {}, {}
+    for seeds in (8, 16):
+        rng = np.random.default_rng(28)
+        verdicts, values = [], []
+        for _ in range(40):
+            residual, terms = _estimated_noise_case(rng, 4.0, CANDIDATES[2])
+            mean, deviations = _seed_signature(rng, [4.0 * v for v in CANDIDATES[2].signature], seeds=seeds, scale=8.0)
+            noisy = Candidate("hump", [m / 4.0 for m in mean], seed_deviations=[[d / 4.0 for d in seed] for seed in deviations])
+            report = linear_diagnosis(blocks(), residual, BASE, [noisy, look_alike], variance_terms=terms)
+            verdicts.append(report["verdict"].get("effect"))
+            values.append(next(r["signature_reliability"] for r in report["candidates"] if r["effect"] == "hump"))
+        named[seeds] = {name: verdicts.count(name) for name in ("hump", "broad")}
+        reliability[seeds] = float(np.median(values))
+    assert reliability[8] < 1.5 < reliability[16] < RELIABILITY_TARGET
+    assert named[16]["hump"] >= named[8]["hump"] + 6 and named[16]["broad"] <= named[8]["broad"] - 3
+    assert named[16]["hump"] > named[16]["broad"]
 
 
 def test_no_effect_verdict_names_the_candidates_the_design_cannot_resolve():

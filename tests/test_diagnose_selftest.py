@@ -14,6 +14,8 @@ from aerowarp.effects.base import REGIMES, list_effects
 from aerowarp.errors import InputError
 from aerowarp.fit import selftest
 from aerowarp.fit.cache import RunCache
+from aerowarp.fit.compare import model_seeds_of
+from aerowarp.fit.diagnose import RELIABILITY_TARGET, extension_seeds_of, signature_seeds_of
 from aerowarp.fit.executor import Executor
 from aerowarp.fit.selftest import (OUTSIDE, UNIFORM_PARTICLES, hidden_overrides, make_cases, model_scene, model_table,
                                    outside_signature, outside_registered, right_regimes, run_selftest, summarize)
@@ -35,6 +37,10 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
             assert case["error_after"] <= case["error_before"]
     assert (tmp_path / "cases" / "case_00" / "dataset.toml").is_file()
     assert all(c["hidden"] is None or "best_candidate_correct" in c for c in cases)
+    for case in cases:   # a noisy signature (R below the target) is measured on 2 more seeds, the others on the 2
+        assert set(case["signature_seeds"].values()) <= {2, 4}
+        assert all(case["signature_reliability"][name] >= RELIABILITY_TARGET
+                   for name, count in case["signature_seeds"].items() if count == 2)
     summary = summarize(cases)
     assert set(summary) >= {"top1_accuracy", "top1_accuracy_resolvable", "median_error_drop",
                             "median_error_drop_with_observables", "median_systematic_error_drop", "within_noise_after_add_effect",
@@ -55,6 +61,14 @@ def test_the_outside_effects_right_regimes_are_the_designs_regimes(tmp_path):
     assert [row["p_corrected"] for row in signature] == sorted(row["p_corrected"] for row in signature)
     assert right_regimes(signature) and set(right_regimes(signature)) <= places
     assert OUTSIDE not in [e.name for e in list_effects()]   # registered only while the self-test runs
+
+
+def test_the_seeds_a_noisy_signature_is_measured_again_on_are_new_to_the_diagnosis_and_the_data():
+    scene = model_scene()
+    model, signature = set(model_seeds_of(scene, 8)), set(signature_seeds_of(scene, 8))
+    more = extension_seeds_of(scene, 8, 8)
+    assert len(set(more)) == 8 and not set(more) & (model | signature)
+    assert max(more) < selftest.DATA_SEED_BASE and extension_seeds_of(scene, 8, 0) == []
 
 
 def test_the_cli_defaults_are_the_designs():

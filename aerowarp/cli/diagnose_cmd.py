@@ -23,6 +23,9 @@ def register(subparsers) -> None:
     parser.add_argument("--model-seeds", type=int, default=4, metavar="K",
                         help="structure seeds of the model (default 4): their scatter is measured and enters the noise; 1 assumes "
                              "the model scatters like one more specimen. The signatures run on K further seeds")
+    parser.add_argument("--extra-signature-seeds", type=int, default=None, metavar="N",
+                        help="further seeds on which a candidate whose signature is noisy (reliability below 4) is measured "
+                             "again (default: K; 0: none)")
     parser.set_defaults(func=run)
 
 
@@ -32,11 +35,15 @@ def run(args) -> int:
     from ..errors import InputError
     if args.model_seeds < 1:
         raise InputError("--model-seeds", None, f"must be at least 1, got {args.model_seeds}", "give 4 (or 1 to assume the model's scatter)")
+    if args.extra_signature_seeds is not None and args.extra_signature_seeds < 0:
+        raise InputError("--extra-signature-seeds", None, f"must be 0 or more, got {args.extra_signature_seeds}",
+                         "give 0 to measure every signature on the K signature seeds only")
     scene, targets = load_inputs(args)
     candidates = [c.strip() for c in args.candidates.split(",")] if args.candidates else None
     base = [b.strip() for b in args.base.split(",")] if args.base else DEFAULT_BASE_PARAMETERS
     with atomic_dir(args.out, args.overwrite) as tmp, executor_from_args(args) as executor:
-        report = diagnose(scene, targets, candidates, base, executor, alpha=args.alpha, model_seeds=args.model_seeds)
+        report = diagnose(scene, targets, candidates, base, executor, alpha=args.alpha, model_seeds=args.model_seeds,
+                          extra_signature_seeds=args.extra_signature_seeds)
         text = format_report(report)
         (tmp / "diagnosis.json").write_text(dumps(report, indent=2) + "\n")
         (tmp / "diagnosis.txt").write_text(text + "\n")

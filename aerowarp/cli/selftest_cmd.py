@@ -28,6 +28,8 @@ def register(subparsers) -> None:
                         help=f"replicate specimens per synthetic test (default {DEFAULT_REPLICATES})")
     parser.add_argument("--model-seeds", type=int, default=DEFAULT_MODEL_SEEDS,
                         help=f"model structure seeds in the diagnosis (default {DEFAULT_MODEL_SEEDS})")
+    parser.add_argument("--extra-signature-seeds", type=int, default=None, metavar="N",
+                        help="further seeds for a candidate whose signature is noisy (default: the model seeds; 0: none)")
     parser.add_argument("--scene", type=Path, default=None,
                         help="the model scene to test the diagnosis on (default: scenes/hidden_effects_ci.toml's CI model)")
     parser.add_argument("--particles", type=int, default=None,
@@ -51,6 +53,7 @@ def run(args) -> int:
     effects = [e.strip() for e in args.effects.split(",")] if args.effects else None
     out = run_selftest(args.per_effect, args.null, args.outside, args.seed, effects, args.workers, args.executor,
                        cache_folder=args.cache, model_seeds=args.model_seeds, replicates=args.replicates,
+                       extra_signature_seeds=args.extra_signature_seeds,
                        scene_raw=model_table(args.particles, args.speed, args.mass_scaling, raw),
                        observed=tuple(o.strip() for o in args.observables.split(",") if o.strip()))
     for r in out["cases"]:

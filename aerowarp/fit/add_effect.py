@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import InputError
 from .compare import Comparison, compare
 from .diagnose import DEFAULT_BASE_STEP, _get_path
+from .error_measures import ERROR_TABLES
 from .residuals import Whitener
 
 SCAN_MULTIPLES = (0.25, 0.5, 1.0, 2.0, 4.0)
@@ -37,19 +38,15 @@ class AddEffectOutcome:
     scene: object
 
     def summary(self) -> dict:
-        """JSON-ready errors before/after by test and regime."""
+        """JSON-ready errors before/after by test, regime, feature and observable."""
         before, after = self.before.errors(), self.after.errors()
         return {"effect": self.effect, "strength_parameter": self.strength_parameter, "strength": self.strength,
                 "base_changes": self.base_changes, "error_before": self.before.error(), "error_after": self.after.error(),
                 "error_all_before": self.before.error(observables=True), "error_all_after": self.after.error(observables=True),
                 "noise_level": self.after.noise_level(), "noise_level_all": self.after.noise_level(observables=True),
                 "systematic_error_before": self.before.systematic_error(), "systematic_error_after": self.after.systematic_error(),
-                "by_test": {k: {"before": before["tests"][k]["relative_rms"], "after": after["tests"].get(k, {}).get("relative_rms")}
-                            for k in before["tests"]},
-                "by_regime": {k: {"before": before["regimes"][k]["relative_rms"], "after": after["regimes"].get(k, {}).get("relative_rms")}
-                              for k in before["regimes"]},
-                "by_observable": {k: {"before": before["observables"][k]["relative_rms"],
-                                      "after": after["observables"].get(k, {}).get("relative_rms")} for k in before["observables"]},
+                **{f"by_{key[:-1]}": {k: {"before": before[key][k]["relative_rms"], "after": after[key].get(k, {}).get("relative_rms")}
+                                      for k in before[key]} for _, key in ERROR_TABLES},   # by_test, by_regime, ...
                 "evaluations": self.evaluations}
 
     def text(self) -> str:
@@ -57,8 +54,8 @@ class AddEffectOutcome:
         s = self.summary()
         lines = [f"{self.effect}: {self.strength_parameter} = {self.strength:.4g}"
                  + (f"; re-tuned {', '.join(f'{k} = {v:.4g}' for k, v in self.base_changes.items())}" if self.base_changes else "")]
-        for key, title in (("by_test", "test"), ("by_regime", "regime"), ("by_observable", "observable")):
-            for name, e in s[key].items():
+        for title, key in ERROR_TABLES:
+            for name, e in s[f"by_{key[:-1]}"].items():
                 after = e["after"]
                 lines.append(f"  {title} {name}: error fell from {e['before']:.3f} to {after:.3f}" if after is not None and after <= e["before"]
                              else f"  {title} {name}: error rose from {e['before']:.3f} to {after if after is not None else float('nan'):.3f}")

@@ -28,7 +28,7 @@ from ..jsonable import dumps, jsonable
 from ..lab import compression
 from ..scene import Scene, parse_scene, section_types
 from .cache import run_key
-from .error_measures import overall_error, regime_errors, systematic_error
+from .error_measures import ERROR_TABLES, overall_error, regime_errors, systematic_error
 from .executor import Executor, Job
 from .residuals import Block
 from .targets import NoiseModel, Target, build_targets, simulated_targets, skipped_tests
@@ -268,11 +268,12 @@ class Comparison:
                           "regimes": target.regimes.summary() if target.regimes else {},
                           "error": errors["tests"].get(target.test_id)})
         return {"scene": self.scene.source, "error": self.error(), "tests": tests,
-                "by_regime": errors["regimes"], "by_test": errors["tests"], "by_observable": errors["observables"],
+                "by_regime": errors["regimes"], "by_test": errors["tests"], "by_feature": errors["features"],
+                "by_observable": errors["observables"],
                 "features": self.features(),
                 "not_compared": {"missing_in_simulation": self.missing, "skipped": self.skipped},
-                "definition": "relative_rms: RMS(measured - simulated) / max|measured| per test or regime (stress curves and "
-                              "features) and per observable curve (by_observable); "
+                "definition": "relative_rms: RMS(measured - simulated) / max|measured| per test (stress curve and features), "
+                              "per regime of the stress curves, per feature (by_feature) and per observable curve (by_observable); "
                               "chi2_per_point: mean ((measured - simulated)/sigma)^2; error: mean over tests of relative_rms"}
 
 
@@ -403,8 +404,8 @@ def _safe(text: str) -> str:
 
 
 def error_table(errors: Mapping[str, Any]) -> str:
-    """A readable table of relative RMS errors by test, by regime and by observable."""
-    rows = [(f"{title} {name}", e) for title, key in (("test", "tests"), ("regime", "regimes"), ("observable", "observables"))
+    """A readable table of relative RMS errors by test, by regime, by feature and by observable."""
+    rows = [(f"{title} {name}", e) for title, key in ERROR_TABLES
             for name, e in sorted(errors.get(key, {}).items())]
     width = max([34] + [len(where) + 2 for where, _ in rows])
     lines = [f"{'where':<{width}}{'rel. RMS':>10}{'chi2/pt':>10}{'points':>8}"]

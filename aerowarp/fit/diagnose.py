@@ -19,7 +19,9 @@ Method (linear, with common random numbers):
    signature) and averaged, whitened. The signatures' seeds are disjoint from the model's of step 1:
    an effect that decorrelates the DEM trajectory (chaos) carries the base runs' seed noise into its
    signature with a minus sign, and on the same seeds that noise would correlate with the residual's
-   and bias every t upwards (false positives on data with nothing hidden);
+   and bias every t upwards (false positives on data with nothing hidden). A signature whose reliability
+   (step 4) is below ``RELIABILITY_TARGET`` is measured again on further seeds, disjoint from both, and
+   averaged over all its seeds: which ones is decided from the model's runs alone, never from the residual;
 3. what re-tuning the base parameters could absorb is projected out: P = I - Q Q^T with Q an
    orthonormal basis of span(J_b);
 4. a candidate is *resolvable* when its projected signature is larger than its own seed noise
@@ -45,7 +47,7 @@ Method (linear, with common random numbers):
 7. verdict: the best candidate when it is significant and no segment stays significant after it is
    added (those segments' noise counts the candidate's own signature noise times its fitted coefficient,
    :func:`fitted_signature_term`: what fitting a noisy signature leaves of a real effect); "unexplained
-   residual in regime X" when a segment (X its regime) stays significant after the best candidate, or is
+   residual in regime X" (or "in feature X") when a segment (X its regime) stays significant after the best candidate, or is
    significant after the base re-tune while no candidate is; else "no significant
    missing effect", naming the candidates the design cannot resolve and, from their ``shows_in``, the tests
    the dataset lacks in which they would show. A named candidate whose size the first-order model cannot
@@ -75,7 +77,7 @@ from typing import Sequence
 import numpy as np
 from scipy import stats
 
-from .error_measures import overall_error, regime_errors
+from .error_measures import ERROR_TABLES, overall_error, regime_errors
 from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite
 from .verdict import FIRST_ORDER_FLOOR, ambiguity_groups, decide, loading_note, reach_note, segment_fit, sizing_note
 
@@ -128,6 +130,12 @@ MIN_SIGNATURE_RELIABILITY = 2.0
 """|signature|^2 over its expected squared seed noise [1] below which the design cannot resolve the effect (less
 than half of the measured signature is signal): a change that only decorrelates the DEM trajectory (chaos)
 gives ~1, whatever its size."""
+
+
+RELIABILITY_TARGET = 4.0
+"""Signature reliability [1] below which step 2 measures a candidate's signature on more seeds: of a seed-mean
+signature with reliability R a fraction (R - 1) / R of the power is signal, so its direction is off the true one by
+cos^2 = (R - 1) / R (R = 2: 45 degrees, 4: 30 degrees), and doubling its seeds takes R to 2 R - 1."""
 
 
 def signature_reliability(projected_signature: np.ndarray, projected_deviations: np.ndarray | None) -> float:
@@ -370,10 +378,9 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         alignment = signature_alignment(ps, pz, deviations, sided)
         aligned = alignment["p"] * len(candidates) < alpha   # Bonferroni over the candidates, as their t-tests
         resolvable = reliability >= MIN_SIGNATURE_RELIABILITY or aligned
-        fixes_regimes = sorted(name for name, e in errors_after["regimes"].items()
-                               if e["relative_rms"] < 0.8 * errors_retuned["regimes"][name]["relative_rms"])
-        fixes_tests = sorted(name for name, e in errors_after["tests"].items()
-                             if e["relative_rms"] < 0.8 * errors_retuned["tests"][name]["relative_rms"])
+        fixes = {key: sorted(name for name, e in errors_after[key].items()
+                             if e["relative_rms"] < 0.8 * errors_retuned[key][name]["relative_rms"])
+                 for key in ("regimes", "features", "tests")}
         rows.append({
             "effect": cand.name, "meaning": cand.meaning,
             "chi2_drop": drop, "t": test["t"], "dof": test["dof"], "p_value": p,
@@ -381,14 +388,15 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             "signature_noise_units": float(math.sqrt(float(ps @ ps) ** 2 / variance)) if variance > 0 else 0.0,
             "absorbed_by_base_fraction": float(absorbed),
             "signature_reliability": reliability, "signature_alignment_t": alignment["t"],
+            "signature_seeds": 0 if cand.seed_deviations is None else len(cand.seed_deviations),
             "signature_aligned": bool(aligned), "structural": cand.structural, "resolvable": bool(resolvable),
             "expected_error_before": error_now,
             "expected_error_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks)),
             "expected_error_all_before": error_all_now,
             "expected_error_all_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks), observables=True),
-            "fixes_regimes": fixes_regimes, "fixes_tests": fixes_tests,
-            "error_after_by_regime": {name: e["relative_rms"] for name, e in errors_after["regimes"].items()},
-            "error_after_by_test": {name: e["relative_rms"] for name, e in errors_after["tests"].items()},
+            **{f"fixes_{key}": names for key, names in fixes.items()},
+            **{f"error_after_by_{key[:-1]}": {name: e["relative_rms"] for name, e in errors_after[key].items()}
+               for key in ("regimes", "features", "tests")},
             "shows_in": list(cand.shows_in), "_ps": ps, "_s": s,
         })
     # Bonferroni over every candidate tested; the unresolvable ones are reported, never named (their signature
@@ -469,6 +477,14 @@ def signature_seeds_of(scene, count: int) -> list[int]:
     the model's own (:func:`~aerowarp.fit.compare.model_seeds_of`), so that their noise is independent of the residual's."""
     from .compare import model_seeds_of
     return [seed + max(int(count), 1) for seed in model_seeds_of(scene, count)]
+
+
+def extension_seeds_of(scene, count: int, extra: int) -> list[int]:
+    """The ``extra`` structure seeds [1] on which step 2 re-measures a noisy signature: after the model's ``count``
+    seeds and the ``count`` signature seeds (:func:`signature_seeds_of`), so disjoint from both."""
+    from .compare import model_seeds_of
+    first = model_seeds_of(scene, count)[0] + 2 * max(int(count), 1)
+    return [first + j for j in range(max(int(extra), 0))]
 
 
 def base_variants(scene, base_parameters: Sequence[str] = DEFAULT_BASE_PARAMETERS,
@@ -602,12 +618,15 @@ def noise_terms(blocks: Sequence[Block], model_per_seed: Sequence[list[np.ndarra
 
 def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_parameters: Sequence[str] = DEFAULT_BASE_PARAMETERS,
              executor=None, alpha: float = DEFAULT_ALPHA, ambiguity_chi2: float = DEFAULT_AMBIGUITY_CHI2,
-             base_step: float = DEFAULT_BASE_STEP, model_seeds: int = DEFAULT_MODEL_SEEDS) -> dict:
+             base_step: float = DEFAULT_BASE_STEP, model_seeds: int = DEFAULT_MODEL_SEEDS,
+             extra_signature_seeds: int | None = None) -> dict:
     """Simulate the base model, its base-parameter sensitivities and every candidate's signature on the same
     ``model_seeds`` structure seeds (common random numbers), then :func:`linear_diagnosis` with the noise
     measured from the replicates and the model's seeds. The base model of the residual runs on the scene's
     seeds (:func:`~aerowarp.fit.compare.model_seeds_of`, as ``compare``), the sensitivities and signatures
-    on the next ``model_seeds`` seeds (module docstring, step 2). Returns the JSON-ready report."""
+    on the next ``model_seeds`` seeds (module docstring, step 2); a candidate whose signature reliability is below
+    :data:`RELIABILITY_TARGET` is measured on ``extra_signature_seeds`` more (default ``model_seeds``; 0: none),
+    :func:`extension_seeds_of`. Returns the JSON-ready report."""
     from ..effects.base import get_effect, list_effects
     from .compare import comparable, model_seeds_of, predictions, run_scenes, scenes_for_targets
     from .targets import designs_present, simulated_targets, skipped_tests
@@ -664,16 +683,14 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
         return [[log_transform(v, f) for v, f in zip(kept_only(p), floors)] for p in per_seed]
 
     base_log = logs(base_per_seed)
-    signature_base, signature_base_per_seed = mean_preds("base", signature_seeds)
-    signature_base_log = logs(signature_base_per_seed)
 
-    def change(label, per_unit: float = 1.0):
+    def change(label, seed_list, per_unit: float = 1.0):
         """(raw change of the seed-mean model, mean over seeds of the change of g, each seed's deviation from that
-        mean) of ``label`` against the base on the signature seeds, per unit."""
-        q_mean, q_seeds = mean_preds(label, signature_seeds)
-        q_log = logs(q_seeds)
-        raw_change = [np.nan_to_num((q - b0) / per_unit) for q, b0 in zip(kept_only(q_mean), kept_only(signature_base))]
-        per_seed = [[np.nan_to_num((q[j] - b[j]) / per_unit) for j in range(len(kept))] for q, b in zip(q_log, signature_base_log)]
+        mean) of ``label`` against the base on ``seed_list``, per unit."""
+        b_mean, b_seeds = mean_preds("base", seed_list)
+        q_mean, q_seeds = mean_preds(label, seed_list)
+        raw_change = [np.nan_to_num((q - b0) / per_unit) for q, b0 in zip(kept_only(q_mean), kept_only(b_mean))]
+        per_seed = [[np.nan_to_num((q[j] - b[j]) / per_unit) for j in range(len(kept))] for q, b in zip(logs(q_seeds), logs(b_seeds))]
         log_change = [np.mean([seed[j] for seed in per_seed], axis=0) for j in range(len(kept))]
         deviations = [[seed[j] - log_change[j] for j in range(len(kept))] for seed in per_seed]
         return raw_change, log_change, deviations
@@ -682,11 +699,16 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     residual_log = [b.measured - np.mean([p[j] for p in base_log], axis=0) for j, b in enumerate(stats_blocks)]
     base_columns, base_columns_log = {}, {}
     for p in base_parameters:
-        base_columns[p], base_columns_log[p], _ = change(f"base:{p}", base_values[p] * base_step)
-    cands, signatures = [], {}
-    for e in effects:
-        signatures[e.name], signature_log, deviations = change(f"effect:{e.name}")
-        cands.append(Candidate(e.name, signature_log, coefficient_bounds(e), tuple(e.shows_in), e.meaning, deviations, e.touches_structure))
+        base_columns[p], base_columns_log[p], _ = change(f"base:{p}", signature_seeds, base_values[p] * base_step)
+    signatures, seeds_of = {}, {e.name: list(signature_seeds) for e in effects}
+
+    def candidate(effect, label: str, per_unit: float = 1.0) -> Candidate:
+        """The candidate ``effect`` with its signature ``label`` (per unit coefficient) on its own seeds."""
+        signatures[effect.name], signature_log, deviations = change(label, seeds_of[effect.name], per_unit)
+        return Candidate(effect.name, signature_log, coefficient_bounds(effect), tuple(effect.shows_in), effect.meaning,
+                         deviations, effect.touches_structure)
+
+    cands = [candidate(e, f"effect:{e.name}") for e in effects]
     terms = noise_terms(stats_blocks, base_log if len(seeds) >= 2 else None)
 
     def linear(candidates: Sequence[Candidate]) -> dict:
@@ -696,13 +718,21 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
 
     by_name = {e.name: e for e in effects}
     report = linear(cands)
+    noisy = [row["effect"] for row in report["candidates"] if row["signature_reliability"] < RELIABILITY_TARGET]
+    more = extension_seeds_of(scene, model_seeds, model_seeds if extra_signature_seeds is None else extra_signature_seeds)
+    if noisy and more:   # step 2: a noisy signature is measured on more seeds before any verdict
+        simulate([("base", {}, more, None)] + [(f"effect:{n}", candidate_overrides(scene, by_name[n]), more, by_name[n])
+                                               for n in noisy], "diagnose: more signature seeds")
+        for name in noisy:
+            seeds_of[name] += more
+        cands = [candidate(by_name[c.name], f"effect:{c.name}") if c.name in noisy else c for c in cands]
+        report = linear(cands)
 
     def remeasure(name: str, coefficient: float) -> Candidate:
         label = f"effect:{name}@{coefficient:.6g}"
         effect = by_name[name]
-        simulate([(label, candidate_overrides(scene, effect, coefficient), signature_seeds, effect)], "diagnose: refine")
-        signatures[name], signature_log, deviations = change(label, coefficient)
-        return next(dataclasses.replace(c, signature=signature_log, seed_deviations=deviations) for c in cands if c.name == name)
+        simulate([(label, candidate_overrides(scene, effect, coefficient), seeds_of[name], effect)], "diagnose: refine")
+        return candidate(effect, label, coefficient)
 
     report = refine_best_candidate(report, cands, linear, remeasure)
     for row in report["candidates"]:
@@ -718,6 +748,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     report["scene"] = scene.source
     report["model_seeds"] = seeds
     report["signature_seeds"] = signature_seeds
+    report["signature_seeds_added"] = {name: more for name in noisy} if more else {}
     report["already_in_scene"] = present
     report["tests"] = [{"id": t.test_id, "replicates": t.replicate_ids, "kind": t.kind, "conditions": t.conditions,
                         "regimes": t.regimes.summary() if t.regimes else {}} for t in sims]
@@ -734,8 +765,7 @@ def format_report(report: dict) -> str:
     lines = [f"Diagnosis of {report.get('scene', 'the model')} ({report['points']} compared points, "
              f"{report.get('simulations', '?')} simulations)", "", "Where the model fails (relative RMS error; chi2 per point):"]
     now, retuned = report["errors"], report["errors_after_base_retune"]
-    rows = [(f"{title} {name}", now[key][name], retuned[key][name]) for key, title in (("tests", "test"), ("regimes", "regime"))
-            for name in sorted(now[key])]
+    rows = [(f"{title} {name}", now[key][name], retuned[key][name]) for title, key in ERROR_TABLES[:3] for name in sorted(now[key])]
     width = max([30] + [len(where) + 2 for where, _, _ in rows])
     lines.append(f"  {'':<{width}}{'now':>9}{'chi2/pt':>9}{'after base re-tune':>20}")
     lines += [f"  {where:<{width}}{e['relative_rms']:>9.3f}{e['chi2_per_point']:>9.2f}{r['relative_rms']:>20.3f}" for where, e, r in rows]
@@ -746,7 +776,9 @@ def format_report(report: dict) -> str:
                  f"p corrected = {worst['p_corrected']:.2g})" if worst else "none"),
               "Noise: " + "; ".join(t["source"] if isinstance(t, dict) else str(t) for t in report.get("noise_terms", [])),
               f"Statistics: {report.get('statistics_units', 'the quantities themselves')}",
-              f"Seeds: model {report.get('model_seeds', '?')}, signatures and base sensitivities {report.get('signature_seeds', '?')}", "",
+              f"Seeds: model {report.get('model_seeds', '?')}, signatures and base sensitivities {report.get('signature_seeds', '?')}"
+              + "".join(f"; {name} (a noisy signature) also on {seeds}" for name, seeds in report.get("signature_seeds_added", {}).items()),
+              "",
               "Candidates, ranked by the chi2 each is expected to remove:",
               f"  {'effect':<26}{'t^2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'R':>8}{'t_align':>9}{'strength':>11}{'error now->after':>18}  fixes"]
     for row in report["candidates"]:
@@ -754,7 +786,7 @@ def format_report(report: dict) -> str:
                      f"{'yes' if row['significant'] else ('no' if row['resolvable'] else 'unres.'):>8}"
                      f"{row['signature_reliability']:>8.3g}{row['signature_alignment_t']:>9.3g}"
                      f"{row.get('expected_strength', row['coefficient']):>11.3g}{row['expected_error_before']:>9.3f}->{row['expected_error_after']:<8.3f} "
-                     f"{', '.join(row['fixes_regimes'] + row['fixes_tests']) or '-'}")
+                     f"{', '.join(row['fixes_regimes'] + row['fixes_features'] + row['fixes_tests']) or '-'}")
     lines.append(f"  R: |signature|^2 over its own seed noise (~1: seed noise only); t_align: the residual's projection on the "
                  "signature over what the signature's seed noise gives (Student t); unres.: R < "
                  f"{MIN_SIGNATURE_RELIABILITY:g} and t_align not significant, this data cannot resolve the effect")

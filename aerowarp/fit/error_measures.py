@@ -16,13 +16,18 @@ def is_observable_curve(block: Block) -> bool:
     return block.kind == "curve" and block.quantity != "stress_pa"
 
 
+ERROR_TABLES = (("test", "tests"), ("regime", "regimes"), ("feature", "features"), ("observable", "observables"))
+"""(row title, key of :func:`regime_errors`) of the error tables, in print order."""
+
+
 def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> dict:
-    """Per test and per regime: relative RMS error [1] (RMS residual / block scale), chi^2 per point and
-    excess chi^2 (sum of (r/sigma)^2 - 1), from the unwhitened residuals, over the stress curves and the
-    features; the observable curves get the same measures per quantity ("observables") instead, so the
-    headline error stays a stress error and is comparable with or without them."""
+    """Per test, per regime of the stress curves and per feature: relative RMS error [1] (RMS residual / block
+    scale), chi^2 per point and excess chi^2 (sum of (r/sigma)^2 - 1), from the unwhitened residuals; a test's
+    error covers its stress curve and features. The observable curves get the same measures per quantity
+    ("observables") instead, so the headline error stays a stress error and is comparable with or without them."""
     by_test: dict = {}
     by_regime: dict = {}
+    by_feature: dict = {}
     by_observable: dict = {}
 
     def add(entry: dict, rel: np.ndarray, normalized: np.ndarray, test_id: str | None = None) -> None:
@@ -43,6 +48,9 @@ def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> d
             add(by_observable.setdefault(block.quantity, empty()), rel, normalized, block.test_id)
             continue
         add(by_test.setdefault(block.test_id, empty()), rel, normalized)
+        if block.kind == "feature":
+            add(by_feature.setdefault(block.quantity, empty()), rel, normalized, block.test_id)
+            continue
         for label in np.unique(block.labels):
             mask = block.labels == label
             add(by_regime.setdefault(str(label), empty()), rel[mask], normalized[mask], block.test_id)
@@ -55,8 +63,8 @@ def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> d
             out["tests"] = sorted(entry["tests"])
         return out
 
-    return {"tests": {k: finish(v) for k, v in by_test.items()}, "regimes": {k: finish(v) for k, v in by_regime.items()},
-            "observables": {k: finish(v) for k, v in by_observable.items()}}
+    return {table: {k: finish(v) for k, v in entries.items()} for table, entries in
+            (("tests", by_test), ("regimes", by_regime), ("features", by_feature), ("observables", by_observable))}
 
 
 def _headline_rms(errors: dict, observables: bool) -> dict:

@@ -289,7 +289,7 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
 
 
 def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
-             replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED) -> dict:
+             replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None) -> dict:
     """Make the case's data, diagnose, and add the named effect; the outcome as a dict."""
     from .add_effect import add_effect
     from .compare import load_targets
@@ -298,7 +298,8 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
     dataset = write_dataset(folder / f"case_{case.index:02d}", case, scene, executor, replicates=replicates, observed=observed)
     targets = load_targets(dataset)
     candidates = [e.name for e in list_effects() if e.name != OUTSIDE]
-    report = diagnose(scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds)
+    report = diagnose(scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds,
+                      extra_signature_seeds=extra_signature_seeds)
     verdict = report["verdict"]
     group = verdict.get("ambiguity_group") or ([verdict["effect"]] if verdict.get("effect") else [])
     out = {"case": case.index, "hidden": case.effect, "strength": case.strength, "verdict": verdict["kind"],
@@ -309,6 +310,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
            "signature_reliability": {c["effect"]: c["signature_reliability"] for c in report["candidates"]},
            "signature_alignment_t": {c["effect"]: c["signature_alignment_t"] for c in report["candidates"]},
            "not_resolvable": [c["effect"] for c in report["candidates"] if not c["resolvable"]],
+           "signature_seeds": {c["effect"]: c["signature_seeds"] for c in report["candidates"]},
            "refinements": [{k: v for k, v in step.items() if k != "verdict_before"} for step in report.get("refinements", [])]}
     if case.effect is None:
         out["correct"] = verdict["kind"] == "none"
@@ -420,7 +422,7 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
 def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: int = 0, effects=None, workers: int | None = None,
                  backend: str = "auto", cache_folder: Path | None = None, folder: Path | None = None, progress: bool = True,
                  scene_raw: dict | None = None, model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES,
-                 observed: tuple[str, ...] = OBSERVED) -> dict:
+                 observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None) -> dict:
     """The whole self-test; returns {"cases": [...], "summary": {...}, "seconds": ...}."""
     with outside_registered():
         scene = model_scene(scene_raw)
@@ -433,7 +435,7 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
                 results = []
                 for case in cases:
                     results.append(run_case(case, scene, executor, base, model_seeds=model_seeds, replicates=replicates,
-                                            observed=observed))
+                                            observed=observed, extra_signature_seeds=extra_signature_seeds))
                     if progress:
                         r = results[-1]
                         print(f"case {r['case']}: hidden {r['hidden']}, {r['verdict_text']}, drop {r.get('error_drop')}", file=sys.stderr, flush=True)

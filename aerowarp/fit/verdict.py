@@ -60,7 +60,10 @@ def _cosine(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def _where(segment: dict) -> str:
-    return f"{segment['regime']} ({segment['test']}, {segment['shape']}, t = {segment['t']:.1f})"
+    """A residual segment in words: a regime of a curve, or a feature (its label "feature:NAME")."""
+    if segment["regime"].startswith("feature:"):
+        return f"feature {segment['regime'].removeprefix('feature:')} ({segment['test']}, t = {segment['t']:.1f})"
+    return f"regime {segment['regime']} ({segment['test']}, {segment['shape']}, t = {segment['t']:.1f})"
 
 
 def decide(rows, groups, segments_base, segments_after, alpha, designs_present: Sequence[str] = ()) -> dict:
@@ -73,7 +76,7 @@ def decide(rows, groups, segments_base, segments_after, alpha, designs_present: 
             return {"kind": "unexplained", "regime": left["regime"], "test": left["test"], "quantity": left["quantity"],
                     "effect": None,
                     "partial_candidate": best["effect"], "ambiguity_group": group, "p_residual_after": left["p_corrected"],
-                    "text": f"unexplained residual in regime {_where(left)}: it stays significant after the best candidate, "
+                    "text": f"unexplained residual in {_where(left)}: it stays significant after the best candidate, "
                             f"{best['effect']}, is added"}
         text = f"missing effect: {best['effect']}"
         if len(group) > 1:
@@ -84,7 +87,7 @@ def decide(rows, groups, segments_base, segments_after, alpha, designs_present: 
     if worst is not None and worst["p_corrected"] < alpha:
         return {"kind": "unexplained", "regime": worst["regime"], "test": worst["test"], "quantity": worst["quantity"],
                 "effect": None, "partial_candidate": None,
-                "text": f"unexplained residual in regime {_where(worst)}: no candidate explains it"}
+                "text": f"unexplained residual in {_where(worst)}: no candidate explains it"}
     unresolved = [row for row in rows if not row["resolvable"]]
     missing = missing_designs(unresolved, designs_present)
     text = "no significant missing effect"
