@@ -748,7 +748,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     report["scene"] = scene.source
     report["model_seeds"] = seeds
     report["signature_seeds"] = signature_seeds
-    report["signature_seeds_added"] = {name: more for name in noisy} if more else {}
+    report["signature_seeds_added"] = {"effects": noisy if more else [], "seeds": more}
     report["already_in_scene"] = present
     report["tests"] = [{"id": t.test_id, "replicates": t.replicate_ids, "kind": t.kind, "conditions": t.conditions,
                         "regimes": t.regimes.summary() if t.regimes else {}} for t in sims]
@@ -777,7 +777,8 @@ def format_report(report: dict) -> str:
               "Noise: " + "; ".join(t["source"] if isinstance(t, dict) else str(t) for t in report.get("noise_terms", [])),
               f"Statistics: {report.get('statistics_units', 'the quantities themselves')}",
               f"Seeds: model {report.get('model_seeds', '?')}, signatures and base sensitivities {report.get('signature_seeds', '?')}"
-              + "".join(f"; {name} (a noisy signature) also on {seeds}" for name, seeds in report.get("signature_seeds_added", {}).items()),
+              + (f"; the noisy signatures (R < {RELIABILITY_TARGET:g}) of {', '.join(added['effects'])} also on {added['seeds']}"
+                 if (added := report.get("signature_seeds_added", {})).get("effects") else ""),
               "",
               "Candidates, ranked by the chi2 each is expected to remove:",
               f"  {'effect':<26}{'t^2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'R':>8}{'t_align':>9}{'strength':>11}{'error now->after':>18}  fixes"]
