@@ -172,3 +172,16 @@ def test_the_systematic_error_is_what_the_error_has_beyond_the_noise():
     assert off.systematic_error() == pytest.approx(np.sqrt(0.2 ** 2 - 0.1 ** 2))
     close = Comparison(None, [], [block], [np.full(5, 10.05)], [], [], {}, model_variance=[np.full(5, 2.0 / 3.0)])
     assert close.systematic_error() == 0.0 < close.error()
+
+
+def test_diagnose_refuses_a_negative_number_of_extra_signature_seeds_before_writing(tmp_path, capsys):
+    from pathlib import Path
+
+    import tomli_w
+    scene_file = tmp_path / "scene.toml"
+    scene_file.write_text(tomli_w.dumps(SCENE))
+    dataset = Path(__file__).parent.parent / "scenes/data/thesis/dataset.toml"
+    out = tmp_path / "diag"
+    assert main(["diagnose", str(scene_file), "--data", str(dataset), "--out", str(out), "--extra-signature-seeds", "-1",
+                 "--executor", "serial", "--no-cache", "--quiet"]) == 2
+    assert "--extra-signature-seeds" in capsys.readouterr().err and not out.exists()

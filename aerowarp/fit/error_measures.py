@@ -25,10 +25,7 @@ def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> d
     scale), chi^2 per point and excess chi^2 (sum of (r/sigma)^2 - 1), from the unwhitened residuals; a test's
     error covers its stress curve and features. The observable curves get the same measures per quantity
     ("observables") instead, so the headline error stays a stress error and is comparable with or without them."""
-    by_test: dict = {}
-    by_regime: dict = {}
-    by_feature: dict = {}
-    by_observable: dict = {}
+    tables: dict[str, dict] = {key: {} for _, key in ERROR_TABLES}
 
     def add(entry: dict, rel: np.ndarray, normalized: np.ndarray, test_id: str | None = None) -> None:
         entry["sum_rel2"] += float(np.sum(rel ** 2))
@@ -45,15 +42,15 @@ def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> d
         normalized = r / block.sigma
         rel = r / block.scale if block.scale > 0 else r
         if is_observable_curve(block):
-            add(by_observable.setdefault(block.quantity, empty()), rel, normalized, block.test_id)
+            add(tables["observables"].setdefault(block.quantity, empty()), rel, normalized, block.test_id)
             continue
-        add(by_test.setdefault(block.test_id, empty()), rel, normalized)
+        add(tables["tests"].setdefault(block.test_id, empty()), rel, normalized)
         if block.kind == "feature":
-            add(by_feature.setdefault(block.quantity, empty()), rel, normalized, block.test_id)
+            add(tables["features"].setdefault(block.quantity, empty()), rel, normalized, block.test_id)
             continue
         for label in np.unique(block.labels):
             mask = block.labels == label
-            add(by_regime.setdefault(str(label), empty()), rel[mask], normalized[mask], block.test_id)
+            add(tables["regimes"].setdefault(str(label), empty()), rel[mask], normalized[mask], block.test_id)
 
     def finish(entry):
         n = max(entry["n"], 1)
@@ -63,8 +60,7 @@ def regime_errors(blocks: Sequence[Block], residuals: Sequence[np.ndarray]) -> d
             out["tests"] = sorted(entry["tests"])
         return out
 
-    return {table: {k: finish(v) for k, v in entries.items()} for table, entries in
-            (("tests", by_test), ("regimes", by_regime), ("features", by_feature), ("observables", by_observable))}
+    return {key: {name: finish(entry) for name, entry in entries.items()} for key, entries in tables.items()}
 
 
 def _headline_rms(errors: dict, observables: bool) -> dict:
