@@ -748,7 +748,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     report["scene"] = scene.source
     report["model_seeds"] = seeds
     report["signature_seeds"] = signature_seeds
-    report["signature_seeds_added"] = {"effects": noisy if more else [], "seeds": more}
+    report["signature_seeds_added"] = {"effects": noisy, "seeds": more} if noisy and more else {"effects": [], "seeds": []}
     report["already_in_scene"] = present
     report["tests"] = [{"id": t.test_id, "replicates": t.replicate_ids, "kind": t.kind, "conditions": t.conditions,
                         "regimes": t.regimes.summary() if t.regimes else {}} for t in sims]
