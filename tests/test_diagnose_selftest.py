@@ -69,6 +69,8 @@ def test_the_seeds_a_noisy_signature_is_measured_again_on_are_new_to_the_diagnos
     more = extension_seeds_of(scene, 8, 8)
     assert len(set(more)) == 8 and not set(more) & (model | signature)
     assert max(more) < selftest.DATA_SEED_BASE and extension_seeds_of(scene, 8, 0) == []
+    with pytest.raises(InputError, match="extra-signature-seeds"):
+        extension_seeds_of(scene, 8, -1)
 
 
 def test_the_cli_defaults_are_the_designs():

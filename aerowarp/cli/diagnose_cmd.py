@@ -35,9 +35,6 @@ def run(args) -> int:
     from ..errors import InputError
     if args.model_seeds < 1:
         raise InputError("--model-seeds", None, f"must be at least 1, got {args.model_seeds}", "give 4 (or 1 to assume the model's scatter)")
-    if args.extra_signature_seeds is not None and args.extra_signature_seeds < 0:
-        raise InputError("--extra-signature-seeds", None, f"must be 0 or more, got {args.extra_signature_seeds}",
-                         "give 0 to measure every signature on the K signature seeds only")
     scene, targets = load_inputs(args)
     candidates = [c.strip() for c in args.candidates.split(",")] if args.candidates else None
     base = [b.strip() for b in args.base.split(",")] if args.base else DEFAULT_BASE_PARAMETERS

@@ -317,6 +317,10 @@ class RawView:
     signatures: dict[str, list[np.ndarray]]
 
 
+CANDIDATE_TABLES = ("regimes", "features", "tests")
+"""The error tables (:data:`~aerowarp.fit.error_measures.ERROR_TABLES` keys) a candidate's row reports the fit's effect on."""
+
+
 def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], base_columns: dict[str, list[np.ndarray]],
                      candidates: Sequence[Candidate], alpha: float = DEFAULT_ALPHA,
                      ambiguity_chi2: float = DEFAULT_AMBIGUITY_CHI2, explained_fraction: float = DEFAULT_EXPLAINED_FRACTION,
@@ -380,7 +384,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         resolvable = reliability >= MIN_SIGNATURE_RELIABILITY or aligned
         fixes = {key: sorted(name for name, e in errors_after[key].items()
                              if e["relative_rms"] < 0.8 * errors_retuned[key][name]["relative_rms"])
-                 for key in ("regimes", "features", "tests")}
+                 for key in CANDIDATE_TABLES}
         rows.append({
             "effect": cand.name, "meaning": cand.meaning,
             "chi2_drop": drop, "t": test["t"], "dof": test["dof"], "p_value": p,
@@ -396,7 +400,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             "expected_error_all_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks), observables=True),
             **{f"fixes_{key}": names for key, names in fixes.items()},
             **{f"error_after_by_{key[:-1]}": {name: e["relative_rms"] for name, e in errors_after[key].items()}
-               for key in ("regimes", "features", "tests")},
+               for key in CANDIDATE_TABLES},
             "shows_in": list(cand.shows_in), "_ps": ps, "_s": s,
         })
     # Bonferroni over every candidate tested; the unresolvable ones are reported, never named (their signature
@@ -482,9 +486,13 @@ def signature_seeds_of(scene, count: int) -> list[int]:
 def extension_seeds_of(scene, count: int, extra: int) -> list[int]:
     """The ``extra`` structure seeds [1] on which step 2 re-measures a noisy signature: after the model's ``count``
     seeds and the ``count`` signature seeds (:func:`signature_seeds_of`), so disjoint from both."""
+    from ..errors import InputError
     from .compare import model_seeds_of
+    if int(extra) < 0:
+        raise InputError("--extra-signature-seeds", None, f"must be 0 or more, got {extra}",
+                         "give 0 to measure every signature on the K signature seeds only")
     first = model_seeds_of(scene, count)[0] + 2 * max(int(count), 1)
-    return [first + j for j in range(max(int(extra), 0))]
+    return [first + j for j in range(int(extra))]
 
 
 def base_variants(scene, base_parameters: Sequence[str] = DEFAULT_BASE_PARAMETERS,
@@ -638,6 +646,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     base_values = {p: _get_path(scene, p) for p in base_parameters}
     seeds = model_seeds_of(scene, model_seeds)
     signature_seeds = signature_seeds_of(scene, model_seeds)
+    more = extension_seeds_of(scene, model_seeds, model_seeds if extra_signature_seeds is None else extra_signature_seeds)
 
     base_scenes = scenes_for_targets(scene, sims)
     records: dict[tuple[str, int, int], dict] = {}
@@ -719,7 +728,6 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     by_name = {e.name: e for e in effects}
     report = linear(cands)
     noisy = [row["effect"] for row in report["candidates"] if row["signature_reliability"] < RELIABILITY_TARGET]
-    more = extension_seeds_of(scene, model_seeds, model_seeds if extra_signature_seeds is None else extra_signature_seeds)
     if noisy and more:   # step 2: a noisy signature is measured on more seeds before any verdict
         simulate([("base", {}, more, None)] + [(f"effect:{n}", candidate_overrides(scene, by_name[n]), more, by_name[n])
                                                for n in noisy], "diagnose: more signature seeds")
@@ -765,6 +773,7 @@ def format_report(report: dict) -> str:
     lines = [f"Diagnosis of {report.get('scene', 'the model')} ({report['points']} compared points, "
              f"{report.get('simulations', '?')} simulations)", "", "Where the model fails (relative RMS error; chi2 per point):"]
     now, retuned = report["errors"], report["errors_after_base_retune"]
+    added = report.get("signature_seeds_added", {})
     rows = [(f"{title} {name}", now[key][name], retuned[key][name]) for title, key in ERROR_TABLES[:3] for name in sorted(now[key])]
     width = max([30] + [len(where) + 2 for where, _, _ in rows])
     lines.append(f"  {'':<{width}}{'now':>9}{'chi2/pt':>9}{'after base re-tune':>20}")
@@ -778,7 +787,7 @@ def format_report(report: dict) -> str:
               f"Statistics: {report.get('statistics_units', 'the quantities themselves')}",
               f"Seeds: model {report.get('model_seeds', '?')}, signatures and base sensitivities {report.get('signature_seeds', '?')}"
               + (f"; the noisy signatures (R < {RELIABILITY_TARGET:g}) of {', '.join(added['effects'])} also on {added['seeds']}"
-                 if (added := report.get("signature_seeds_added", {})).get("effects") else ""),
+                 if added.get("effects") else ""),
               "",
               "Candidates, ranked by the chi2 each is expected to remove:",
               f"  {'effect':<26}{'t^2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'R':>8}{'t_align':>9}{'strength':>11}{'error now->after':>18}  fixes"]
