@@ -9,8 +9,8 @@ from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, RELIABILITY_TARGET
 from aerowarp.fit.error_measures import overall_error, regime_errors
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
-from aerowarp.fit.verdict import (ambiguity_groups, decide, drop_difference_sd, loading_note, missing_designs, reach_note, segment_fit,
-                                  sizing_note, unresolvable_advice)
+from aerowarp.fit.verdict import (ambiguity_groups, decide, drop_difference_sd, loading_note, missing_designs, reach_note,
+                                  same_effect_leftover, segment_fit, sizing_note, unresolvable_advice)
 
 X = np.linspace(0.0, 0.8, 120)
 LABELS = np.where(X < 0.04, "elastic", np.where(X < 0.6, "plateau", "densification"))
@@ -106,6 +106,35 @@ def test_an_unexplained_verdict_says_whether_any_candidate_could_reach_the_faili
     reaching = segment_fit(residual, np.array([-0.5, -0.5, -0.5]), (0.0, np.inf))
     assert "a2 would explain 100% of it at 2 probe strengths" in reach_note(verdict, {"a2": reaching})
     assert reach_note({"kind": "none"}, {"a": reaching}) == ""
+
+
+def test_a_leftover_the_best_candidate_alone_explains_at_about_its_size_names_that_candidate():
+    segment = {"test": "cryo", "quantity": "stress_pa", "regime": "plateau", "shape": "level", "t": 6.6, "p_corrected": 1e-4}
+    row = {"effect": "cryo", "significant": True, "resolvable": True, "t": 26.0}
+    unexplained = decide([row], [{"effects": ["cryo"], "separations": []}], [segment], [segment], 0.01)
+    assert unexplained["kind"] == "unexplained" and unexplained["partial_candidate"] == "cryo"
+    residual = np.array([-1.0, -1.1, -0.9])
+    fits = {"cryo": segment_fit(residual, np.array([-0.77, -0.8, -0.74]), (0.0, np.inf)),
+            "rate": segment_fit(residual, np.array([-0.5, 0.0, 0.3]), (0.0, np.inf))}
+    named = same_effect_leftover(unexplained, fits, 1.2)
+    assert named["kind"] == "effect" and named["effect"] == "cryo" and named["partial_candidate"] == "cryo"
+    assert named["text"].startswith("missing effect: cryo; it leaves a residual in regime plateau (cryo, level, t = 6.6)")
+    assert "at 1.3 probe strengths against 1.2 over all the data" in named["text"]
+    assert same_effect_leftover(unexplained, fits, 0.5) == unexplained           # 2.6x its global size: not the same
+    assert same_effect_leftover(unexplained, {"cryo": fits["rate"], "rate": fits["cryo"]}, 1.2) == unexplained
+    no_candidate = decide([], [], [segment], None, 0.01)
+    assert same_effect_leftover(no_candidate, fits, 1.2) == no_candidate
+
+
+def test_candidates_are_corrected_for_their_number_by_min_p_between_the_raw_p_value_and_bonferroni():
+    rng = np.random.default_rng(4)
+    residual = [noise(rng) + 0.6 * CANDIDATES[0].signature[i] for i in range(2)]
+    rows = linear_diagnosis(blocks(), residual, BASE, CANDIDATES)["candidates"]
+    for row in rows:
+        assert row["p_value"] <= row["p_value_corrected"] <= min(1.0, len(rows) * row["p_value"])
+    # densify and densify_too point the same way: the best of them is corrected for fewer than four chances
+    best = rows[0]
+    assert best["effect"].startswith("densify") and best["p_value_corrected"] < 0.9 * len(rows) * best["p_value"]
 
 
 def test_a_feature_has_its_own_error_table_row_and_its_own_words_in_a_verdict():

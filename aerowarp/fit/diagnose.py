@@ -35,7 +35,10 @@ Method (linear, with common random numbers):
    where Var(u . z) is the sum over the independent noise sources actually observed (each test's
    replicate deviations, n - 1 dof; the K model seeds' deviations, K - 1 dof; stated noise, known),
    with the Welch-Satterthwaite effective dof; the p-value is one-sided where the null is a bound
-   (every built-in effect), Bonferroni over all the candidates. Its best coefficient a_k is clipped to the
+   (every built-in effect), adjusted for the number of candidates tested by single-step min-P
+   (:func:`~aerowarp.fit.multiplicity.min_p_adjusted`, the candidates' t statistics jointly Gaussian with
+   the correlation the measured noise gives them: their signatures mostly point the same way, where
+   Bonferroni would count each as an independent chance). Its best coefficient a_k is clipped to the
    physical bounds, and its "t^2 drop" is the chi^2 it removes in units of the measured noise;
 5. candidates whose drops differ by less than ``ambiguity_chi2``, or than twice the noise's spread of that
    difference (:func:`~aerowarp.fit.verdict.drop_difference_sd`), and whose projected signatures point
@@ -56,9 +59,12 @@ Method (linear, with common random numbers):
    null to the probe says nothing about a threshold effect at a few per cent of it); an
    "unexplained residual" verdict says whether any candidate could explain its segment within that reach
    (``candidates_on_segment``): if none can, the missing mechanism acts on that quantity
-   (:mod:`aerowarp.fit.verdict`). The family-wise false-positive rate is at most 2 alpha (candidates, then
-   segments);
-8. refinement: an "unexplained residual" verdict whose best candidate was fitted more than ``REFINE_TOLERANCE``
+   (:mod:`aerowarp.fit.verdict`); one left after the best candidate that the candidate alone explains there, at
+   about its size over all the data, is that effect sized a little off by the first-order model, and names it
+   (:func:`~aerowarp.fit.verdict.same_effect_leftover`). The family-wise false-positive rate is at most
+   ``alpha + guard_alpha`` (candidates, then segments);
+8. refinement: a verdict that leaves a residual after its best candidate (unexplained, or named with a leftover)
+   whose best candidate was fitted more than ``REFINE_TOLERANCE``
    away from where its signature was measured (the probe at first) is not trusted yet: if that signature is
    reliable (``REFINE_MIN_RELIABILITY``), or aligned and not structural (a structural one would only be re-drawn,
    a second chance for the candidate), it is
@@ -78,10 +84,19 @@ import numpy as np
 from scipy import stats
 
 from .error_measures import ERROR_TABLES, overall_error, regime_errors
+from .multiplicity import min_p_adjusted
 from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite
-from .verdict import FIRST_ORDER_FLOOR, ambiguity_groups, decide, loading_note, reach_note, segment_fit, sizing_note
+from .verdict import (FIRST_ORDER_FLOOR, ambiguity_groups, decide, loading_note, reach_note, same_effect_leftover, segment_fit,
+                      sizing_note)
 
-DEFAULT_ALPHA = 0.01
+DEFAULT_ALPHA = 0.025
+"""Family-wise level [1] at which a library candidate is named (min-P over the candidates, step 4)."""
+DEFAULT_GUARD_ALPHA = 0.01
+"""Level [1] of the tests that guard a verdict against what the library cannot explain or the design cannot
+measure: the residual segments (step 6, Bonferroni), whose significance sends the user beyond the library, and a
+noisy signature's alignment (step 4). With nothing missing a verdict names something (an effect or a residual)
+in at most ``DEFAULT_ALPHA + DEFAULT_GUARD_ALPHA`` of the data sets, a third of the 10 % a hidden-effect proof
+allows (benchmarks/README.md, Diagnosis)."""
 DEFAULT_AMBIGUITY_CHI2 = 4.0
 DEFAULT_EXPLAINED_FRACTION = 0.5
 SEGMENT_DEGREE = 3
@@ -235,6 +250,13 @@ class NoiseEstimate:
             return float(u @ u), math.inf
         return satterthwaite(np.array([float(np.sum((rows @ u) ** 2)) for rows in self.rows]), self.dofs)
 
+    def correlation(self, directions: Sequence[np.ndarray]) -> np.ndarray:
+        """The correlation matrix [1] of the statistics u_k . z for the ``directions`` u_k under the noise."""
+        u = np.vstack(directions)
+        covariance = sum(((rows @ u.T).T @ (rows @ u.T)) for rows in self.rows) if self.terms else u @ u.T
+        scale = np.sqrt(np.clip(np.diag(covariance), 1e-300, None))
+        return covariance / np.outer(scale, scale)
+
     def t_test(self, u: np.ndarray, z: np.ndarray, sided: int = 0) -> dict:
         """t = u . z / sqrt(Var(u . z)) and its p-value: two-sided (``sided`` 0), or one-sided towards +1 / -1."""
         variance, dof = self.variance(u)
@@ -322,7 +344,7 @@ CANDIDATE_TABLES = ("regimes", "features", "tests")
 
 
 def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], base_columns: dict[str, list[np.ndarray]],
-                     candidates: Sequence[Candidate], alpha: float = DEFAULT_ALPHA,
+                     candidates: Sequence[Candidate], alpha: float = DEFAULT_ALPHA, guard_alpha: float = DEFAULT_GUARD_ALPHA,
                      ambiguity_chi2: float = DEFAULT_AMBIGUITY_CHI2, explained_fraction: float = DEFAULT_EXPLAINED_FRACTION,
                      designs_present: Sequence[str] = (), variance_terms: Sequence[VarianceTerm] | None = None,
                      raw: RawView | None = None) -> dict:
@@ -380,7 +402,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
                       else np.vstack([project_out(basis, whiten(dev)) for dev in cand.seed_deviations]))
         reliability = signature_reliability(ps, deviations)
         alignment = signature_alignment(ps, pz, deviations, sided)
-        aligned = alignment["p"] * len(candidates) < alpha   # Bonferroni over the candidates, as their t-tests
+        aligned = alignment["p"] * len(candidates) < guard_alpha   # Bonferroni over the candidates
         resolvable = reliability >= MIN_SIGNATURE_RELIABILITY or aligned
         fixes = {key: sorted(name for name, e in errors_after[key].items()
                              if e["relative_rms"] < 0.8 * errors_retuned[key][name]["relative_rms"])
@@ -401,14 +423,15 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             **{f"fixes_{key}": names for key, names in fixes.items()},
             **{f"error_after_by_{key[:-1]}": {name: e["relative_rms"] for name, e in errors_after[key].items()}
                for key in CANDIDATE_TABLES},
-            "shows_in": list(cand.shows_in), "_ps": ps, "_s": s,
+            "shows_in": list(cand.shows_in), "_ps": ps, "_s": s, "_sided": sided,
         })
-    # Bonferroni over every candidate tested; the unresolvable ones are reported, never named (their signature
-    # is seed noise, which a large residual can match by chance)
-    k = max(len(rows), 1)
-    for row in rows:
-        row["p_value_corrected"] = min(1.0, row["p_value"] * k)
-        detected = row["resolvable"] and row["p_value"] * k < alpha and row["chi2_drop"] > 0
+    # min-P over every candidate tested; the unresolvable ones are reported, never named (their signature is seed
+    # noise, which a large residual can match by chance)
+    corrected = (min_p_adjusted([row["p_value"] for row in rows], noise.correlation([row["_ps"] for row in rows]),
+                                [row["_sided"] for row in rows]) if rows else [])
+    for row, p_corrected in zip(rows, corrected):
+        row["p_value_corrected"] = float(p_corrected)
+        detected = row["resolvable"] and p_corrected < alpha and row["chi2_drop"] > 0
         row["below_first_order_floor"] = bool(detected and abs(row["coefficient"]) < FIRST_ORDER_FLOOR)
         row["significant"] = bool(detected and not row["below_first_order_floor"])
     rows.sort(key=lambda row: (not row["resolvable"], row["below_first_order_floor"], -row["chi2_drop"]))
@@ -421,14 +444,16 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         noise_after = noise if left_noise is None else NoiseEstimate(whiten, blocks, [*variance_terms, left_noise])
         segments_after = residual_segments(blocks, whiten, best_basis, z, noise_after)
     for row in rows:
-        row.pop("_ps")
-        row.pop("_s")
-    verdict = decide(rows, groups, segments_base, segments_after, alpha, designs_present)
+        for scratch in ("_ps", "_s", "_sided"):
+            row.pop(scratch)
+    verdict = decide(rows, groups, segments_base, segments_after, guard_alpha, designs_present)
     verdict["text"] += sizing_note(verdict, rows)
     if verdict["kind"] == "unexplained":
         retuned = _stack(residual) - _column_matrix(base_columns, base_names, n_points) @ delta_base
         fits = segment_fits(verdict, blocks, _split(retuned, blocks), candidates)
         verdict["candidates_on_segment"] = fits
+        partial = next((row["coefficient"] for row in rows if row["effect"] == verdict["partial_candidate"]), 0.0)
+        verdict = same_effect_leftover(verdict, fits, partial)
         verdict["text"] += reach_note(verdict, fits)
     return {
         "points": n_points, "base_parameters": base_names, "base_rank": rank,
@@ -440,12 +465,14 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         "base_retune_step": dict(zip(base_names, map(float, delta_base))),
         "errors": errors_now, "errors_after_base_retune": errors_retuned,
         "candidates": rows, "ambiguity_groups": groups, "verdict": verdict,
-        "settings": {"alpha": alpha, "ambiguity_chi2": ambiguity_chi2, "explained_fraction": explained_fraction},
+        "settings": {"alpha": alpha, "guard_alpha": guard_alpha, "ambiguity_chi2": ambiguity_chi2,
+                     "explained_fraction": explained_fraction},
     }
 
 
 def refine_best_candidate(report: dict, candidates: Sequence[Candidate], linear, remeasure) -> dict:
-    """Step 8 of the module docstring: while the verdict is "unexplained" and its best candidate ``needs_refinement``,
+    """Step 8 of the module docstring: while the verdict leaves a residual after its best candidate (its
+    ``partial_candidate``: "unexplained", or named with a leftover of its own shape) and that candidate ``needs_refinement``,
     re-measure that candidate at its fitted coefficient (``remeasure(name, coefficient)`` returns the candidate with
     the secant signature from null to there, per unit coefficient) and re-run ``linear(candidates)``. The report
     returned lists the re-measurements under "refinements" (each with the verdict it replaced)."""
@@ -453,7 +480,7 @@ def refine_best_candidate(report: dict, candidates: Sequence[Candidate], linear,
     refinements = []
     for _ in range(MAX_REFINEMENTS):
         verdict = report["verdict"]
-        name = verdict.get("partial_candidate") if verdict["kind"] == "unexplained" else None
+        name = verdict.get("partial_candidate")
         row = next((r for r in report["candidates"] if r["effect"] == name), None)
         if row is None or not needs_refinement(row, measured_at[name]):
             break

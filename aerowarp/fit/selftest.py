@@ -33,6 +33,7 @@ from ..errors import InputError
 from ..lab.dataset import OBSERVABLE_COLUMNS
 from ..scene import parse_scene
 from .cache import RunCache
+from .diagnose import DEFAULT_GUARD_ALPHA
 from .executor import Executor
 
 CI_SCENE = {
@@ -378,9 +379,9 @@ def outside_signature(scene, executor, folder: Path, hidden: dict, observed: tup
     return list(best.values())
 
 
-def right_regimes(signature: list[dict], alpha: float = 0.01) -> list[str]:
+def right_regimes(signature: list[dict], alpha: float = DEFAULT_GUARD_ALPHA) -> list[str]:
     """The regimes an outside mechanism should be reported in (``signature``: :func:`outside_signature`): every one it
-    breaks at the diagnosis's level (corrected p < ``alpha``), or the most significant one when it breaks none; a
+    breaks at the diagnosis's residual level (corrected p < ``alpha``), or the most significant one when it breaks none; a
     mechanism that breaks every regime (the uniform particles) has every regime right."""
     return [row["regime"] for row in signature if row["p_corrected"] < alpha] or [row["regime"] for row in signature[:1]]
 

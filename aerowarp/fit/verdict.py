@@ -66,6 +66,12 @@ def _where(segment: dict) -> str:
     return f"regime {segment['regime']} ({segment['test']}, {segment['shape']}, t = {segment['t']:.1f})"
 
 
+def _named(effect: str, group: Sequence[str]) -> str:
+    """An effect verdict in words, with the rest of its ambiguity group."""
+    others = [e for e in group if e != effect]
+    return f"missing effect: {effect}" + (f" (ambiguous with {', '.join(others)}: see the separating tests)" if others else "")
+
+
 def decide(rows, groups, segments_base, segments_after, alpha, designs_present: Sequence[str] = ()) -> dict:
     """The verdict (see the module docstring, step 7)."""
     best = rows[0] if rows else None
@@ -76,17 +82,16 @@ def decide(rows, groups, segments_base, segments_after, alpha, designs_present: 
             return {"kind": "unexplained", "regime": left["regime"], "test": left["test"], "quantity": left["quantity"],
                     "effect": None,
                     "partial_candidate": best["effect"], "ambiguity_group": group, "p_residual_after": left["p_corrected"],
+                    "residual_segment": left,
                     "text": f"unexplained residual in {_where(left)}: it stays significant after the best candidate, "
                             f"{best['effect']}, is added"}
-        text = f"missing effect: {best['effect']}"
-        if len(group) > 1:
-            text += f" (ambiguous with {', '.join(e for e in group if e != best['effect'])}: see the separating tests)"
-        return {"kind": "effect", "effect": best["effect"], "regime": None, "ambiguity_group": group, "text": text,
+        return {"kind": "effect", "effect": best["effect"], "regime": None, "ambiguity_group": group,
+                "text": _named(best["effect"], group),
                 "p_residual_after": left["p_corrected"] if left else 1.0}
     worst = segments_base[0] if segments_base else None
     if worst is not None and worst["p_corrected"] < alpha:
         return {"kind": "unexplained", "regime": worst["regime"], "test": worst["test"], "quantity": worst["quantity"],
-                "effect": None, "partial_candidate": None,
+                "effect": None, "partial_candidate": None, "residual_segment": worst,
                 "text": f"unexplained residual in {_where(worst)}: no candidate explains it"}
     unresolved = [row for row in rows if not row["resolvable"]]
     missing = missing_designs(unresolved, designs_present)
@@ -172,6 +177,34 @@ def reach_note(verdict: dict, fits: dict[str, dict[str, float]]) -> str:
     return (f"; no candidate explains half of it within {FIRST_ORDER_REACH:g} probe strengths (at its probe strength "
             f"the largest, {largest}, moves it by {fits[largest]['probe_ratio']:.1%} of the residual): the missing "
             f"mechanism acts on {verdict.get('quantity', 'this quantity')} there")
+
+
+SAME_EFFECT_FRACTION = 0.8
+"""Fraction [1] of the segment left after the best candidate that the candidate alone must explain there
+(:func:`segment_fit`) for :func:`same_effect_leftover` to read the leftover as more of the same effect."""
+SAME_EFFECT_SIZE_RATIO = 2.0
+"""Largest ratio [1] between the candidate's size on the leftover segment and over all the data for that reading."""
+
+
+def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], coefficient: float) -> dict:
+    """The verdict once more, where an "unexplained residual" left after the best candidate is that candidate's own
+    shape: no other candidate explains the failing segment better, it explains :data:`SAME_EFFECT_FRACTION` of it,
+    at a size within :data:`SAME_EFFECT_SIZE_RATIO` of its ``coefficient`` [probe strengths] over all the data. The
+    effect is then named: the first-order model sized it a little off in one segment (a cryogenic stiffening
+    whose plateau asks for 1.3 probe strengths where all the data ask for 1.2), which add-effect's fit of the
+    simulated effect settles; anything else is returned unchanged."""
+    name = verdict.get("partial_candidate")
+    if verdict.get("kind") != "unexplained" or name is None or not fits or coefficient == 0.0:
+        return verdict
+    best = max(fits, key=lambda candidate: fits[candidate]["explained_fraction"])
+    on_segment = fits[best]["coefficient"] / coefficient
+    if best != name or fits[best]["explained_fraction"] < SAME_EFFECT_FRACTION or not 1 / SAME_EFFECT_SIZE_RATIO <= on_segment <= SAME_EFFECT_SIZE_RATIO:
+        return verdict
+    return {**verdict, "kind": "effect", "effect": name, "regime": None,
+            "leftover_coefficient": fits[best]["coefficient"], "leftover_explained_fraction": fits[best]["explained_fraction"],
+            "text": (f"{_named(name, verdict['ambiguity_group'])}; it leaves a residual in {_where(verdict['residual_segment'])}, which {name} alone explains "
+                     f"{fits[best]['explained_fraction']:.0%} of at {fits[best]['coefficient']:.2g} probe strengths against "
+                     f"{coefficient:.2g} over all the data: add it and diagnose again")}
 
 
 def loading_note(verdict: dict, inertial_number: float) -> str:
