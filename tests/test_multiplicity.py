@@ -24,7 +24,7 @@ def test_the_adjustment_stays_between_the_raw_p_value_and_bonferroni_and_is_dete
     sides = [1, -1, 0, 1, 0]
     adjusted = min_p_adjusted(p, correlation, sides)
     assert np.all(adjusted >= p) and np.all(adjusted <= np.minimum(1, 5 * p))
-    assert adjusted[0] == p[0]                                    # beyond the Monte Carlo's reach: the exact bound
+    assert adjusted[0] == 5 * p[0]                                # beyond the Monte Carlo's reach: Bonferroni's bound
     assert np.array_equal(adjusted, min_p_adjusted(p, correlation, sides))
 
 
