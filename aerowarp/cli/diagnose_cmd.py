@@ -19,7 +19,11 @@ def register(subparsers) -> None:
     parser.add_argument("--base", default=None, metavar="PATH,PATH",
                         help="base parameters a re-tuning may move (default: material.bond_stiffness_scale,"
                              "material.bond_strength_scale,material.kn_n_per_m)")
-    parser.add_argument("--alpha", type=float, default=0.01, help="family-wise significance level [1] (default 0.01)")
+    parser.add_argument("--alpha", type=float, default=None,
+                        help="family-wise level [1] at which a candidate effect is named, min-P over the candidates (default 0.025)")
+    parser.add_argument("--guard-alpha", type=float, default=None,
+                        help="level [1] of the residual-segment tests (an unexplained residual) and of a noisy signature's "
+                             "alignment (default 0.01)")
     parser.add_argument("--model-seeds", type=int, default=4, metavar="K",
                         help="structure seeds of the model (default 4): their scatter is measured and enters the noise; 1 assumes "
                              "the model scatters like one more specimen. The signatures run on K further seeds")
@@ -31,15 +35,21 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..jsonable import dumps
-    from ..fit.diagnose import DEFAULT_BASE_PARAMETERS, diagnose, format_report
+    from ..fit.diagnose import DEFAULT_ALPHA, DEFAULT_BASE_PARAMETERS, DEFAULT_GUARD_ALPHA, diagnose, format_report
     from ..errors import InputError
     if args.model_seeds < 1:
         raise InputError("--model-seeds", None, f"must be at least 1, got {args.model_seeds}", "give 4 (or 1 to assume the model's scatter)")
+    levels = {"--alpha": DEFAULT_ALPHA if args.alpha is None else args.alpha,
+              "--guard-alpha": DEFAULT_GUARD_ALPHA if args.guard_alpha is None else args.guard_alpha}
+    for option, level in levels.items():
+        if not 0.0 < level < 1.0:
+            raise InputError(option, None, f"must lie between 0 and 1, got {level}", "give a level such as 0.025 or 0.01")
     scene, targets = load_inputs(args)
     candidates = [c.strip() for c in args.candidates.split(",")] if args.candidates else None
     base = [b.strip() for b in args.base.split(",")] if args.base else DEFAULT_BASE_PARAMETERS
     with atomic_dir(args.out, args.overwrite) as tmp, executor_from_args(args) as executor:
-        report = diagnose(scene, targets, candidates, base, executor, alpha=args.alpha, model_seeds=args.model_seeds,
+        report = diagnose(scene, targets, candidates, base, executor, alpha=levels["--alpha"],
+                          guard_alpha=levels["--guard-alpha"], model_seeds=args.model_seeds,
                           extra_signature_seeds=args.extra_signature_seeds)
         text = format_report(report)
         (tmp / "diagnosis.json").write_text(dumps(report, indent=2) + "\n")

@@ -652,8 +652,8 @@ def noise_terms(blocks: Sequence[Block], model_per_seed: Sequence[list[np.ndarra
 
 
 def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_parameters: Sequence[str] = DEFAULT_BASE_PARAMETERS,
-             executor=None, alpha: float = DEFAULT_ALPHA, ambiguity_chi2: float = DEFAULT_AMBIGUITY_CHI2,
-             base_step: float = DEFAULT_BASE_STEP, model_seeds: int = DEFAULT_MODEL_SEEDS,
+             executor=None, alpha: float = DEFAULT_ALPHA, guard_alpha: float = DEFAULT_GUARD_ALPHA,
+             ambiguity_chi2: float = DEFAULT_AMBIGUITY_CHI2, base_step: float = DEFAULT_BASE_STEP, model_seeds: int = DEFAULT_MODEL_SEEDS,
              extra_signature_seeds: int | None = None) -> dict:
     """Simulate the base model, its base-parameter sensitivities and every candidate's signature on the same
     ``model_seeds`` structure seeds (common random numbers), then :func:`linear_diagnosis` with the noise
@@ -748,8 +748,8 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     terms = noise_terms(stats_blocks, base_log if len(seeds) >= 2 else None)
 
     def linear(candidates: Sequence[Candidate]) -> dict:
-        return linear_diagnosis(stats_blocks, residual_log, base_columns_log, candidates, alpha=alpha, ambiguity_chi2=ambiguity_chi2,
-                                designs_present=designs_present(list(targets)), variance_terms=terms,
+        return linear_diagnosis(stats_blocks, residual_log, base_columns_log, candidates, alpha=alpha, guard_alpha=guard_alpha,
+                                ambiguity_chi2=ambiguity_chi2, designs_present=designs_present(list(targets)), variance_terms=terms,
                                 raw=RawView(blocks, residual, base_columns, signatures))
 
     by_name = {e.name: e for e in effects}
