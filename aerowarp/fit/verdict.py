@@ -191,8 +191,7 @@ def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], coeff
     shape: no other candidate explains the failing segment better, it explains :data:`SAME_EFFECT_FRACTION` of it,
     at a size within :data:`SAME_EFFECT_SIZE_RATIO` of its ``coefficient`` [probe strengths] over all the data. The
     effect is then named: the first-order model sized it a little off in one segment (a cryogenic stiffening
-    whose plateau asks for 1.3 probe strengths where all the data ask for 1.2), which add-effect's fit of the
-    simulated effect settles; anything else is returned unchanged."""
+    whose plateau, where the noise is small, asks for slightly more of it than the rest of the data), which add-effect's fit of the simulated effect settles; anything else is returned unchanged."""
     name = verdict.get("partial_candidate")
     if verdict.get("kind") != "unexplained" or name is None or not fits or coefficient == 0.0:
         return verdict
