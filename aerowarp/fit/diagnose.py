@@ -253,7 +253,7 @@ class NoiseEstimate:
     def correlation(self, directions: Sequence[np.ndarray]) -> np.ndarray:
         """The correlation matrix [1] of the statistics u_k . z for the ``directions`` u_k under the noise."""
         u = np.vstack(directions)
-        covariance = sum(((rows @ u.T).T @ (rows @ u.T)) for rows in self.rows) if self.terms else u @ u.T
+        covariance = sum(projected.T @ projected for projected in (rows @ u.T for rows in self.rows)) if self.terms else u @ u.T
         scale = np.sqrt(np.clip(np.diag(covariance), 1e-300, None))
         return covariance / np.outer(scale, scale)
 

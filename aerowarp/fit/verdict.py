@@ -190,20 +190,24 @@ def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], coeff
     """The verdict once more, where an "unexplained residual" left after the best candidate is that candidate's own
     shape: no other candidate explains the failing segment better, it explains :data:`SAME_EFFECT_FRACTION` of it,
     at a size within :data:`SAME_EFFECT_SIZE_RATIO` of its ``coefficient`` [probe strengths] over all the data. The
-    effect is then named: the first-order model sized it a little off in one segment (a cryogenic stiffening
-    whose plateau, where the noise is small, asks for slightly more of it than the rest of the data), which add-effect's fit of the simulated effect settles; anything else is returned unchanged."""
+    effect is then named: the first-order model sized it a little off in one segment (a cryogenic stiffening whose
+    plateau, where the noise is small, asks for slightly more of it than the rest of the data), which add-effect's
+    fit of the simulated effect settles; anything else is returned unchanged."""
     name = verdict.get("partial_candidate")
     if verdict.get("kind") != "unexplained" or name is None or not fits or coefficient == 0.0:
         return verdict
     best = max(fits, key=lambda candidate: fits[candidate]["explained_fraction"])
-    on_segment = fits[best]["coefficient"] / coefficient
-    if best != name or fits[best]["explained_fraction"] < SAME_EFFECT_FRACTION or not 1 / SAME_EFFECT_SIZE_RATIO <= on_segment <= SAME_EFFECT_SIZE_RATIO:
+    fit = fits[best]
+    size_ratio = fit["coefficient"] / coefficient
+    if (best != name or fit["explained_fraction"] < SAME_EFFECT_FRACTION
+            or not 1.0 / SAME_EFFECT_SIZE_RATIO <= size_ratio <= SAME_EFFECT_SIZE_RATIO):
         return verdict
     return {**verdict, "kind": "effect", "effect": name, "regime": None,
-            "leftover_coefficient": fits[best]["coefficient"], "leftover_explained_fraction": fits[best]["explained_fraction"],
-            "text": (f"{_named(name, verdict['ambiguity_group'])}; it leaves a residual in {_where(verdict['residual_segment'])}, which {name} alone explains "
-                     f"{fits[best]['explained_fraction']:.0%} of at {fits[best]['coefficient']:.2g} probe strengths against "
-                     f"{coefficient:.2g} over all the data: add it and diagnose again")}
+            "leftover_coefficient": fit["coefficient"], "leftover_explained_fraction": fit["explained_fraction"],
+            "text": (f"{_named(name, verdict['ambiguity_group'])}; it leaves a residual in "
+                     f"{_where(verdict['residual_segment'])}, which {name} alone explains {fit['explained_fraction']:.0%} "
+                     f"of at {fit['coefficient']:.2g} probe strengths against {coefficient:.2g} over all the data: add it "
+                     "and diagnose again")}
 
 
 def loading_note(verdict: dict, inertial_number: float) -> str:
