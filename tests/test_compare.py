@@ -174,21 +174,9 @@ def test_the_systematic_error_is_what_the_error_has_beyond_the_noise():
     assert close.systematic_error() == 0.0 < close.error()
 
 
-def test_diagnose_refuses_a_negative_number_of_extra_signature_seeds_before_writing(tmp_path, capsys):
-    from pathlib import Path
-
-    import tomli_w
-    scene_file = tmp_path / "scene.toml"
-    scene_file.write_text(tomli_w.dumps(SCENE))
-    dataset = Path(__file__).parent.parent / "scenes/data/thesis/dataset.toml"
-    out = tmp_path / "diag"
-    assert main(["diagnose", str(scene_file), "--data", str(dataset), "--out", str(out), "--extra-signature-seeds", "-1",
-                 "--executor", "serial", "--no-cache", "--quiet"]) == 2
-    assert "--extra-signature-seeds" in capsys.readouterr().err and not out.exists()
-
-
-@pytest.mark.parametrize("option,value", [("--alpha", "0"), ("--guard-alpha", "1.5")])
-def test_diagnose_refuses_a_significance_level_outside_zero_to_one_before_writing(tmp_path, capsys, option, value):
+@pytest.mark.parametrize("option,value,why", [("--extra-signature-seeds", "-1", "must be 0 or more"),
+                                              ("--alpha", "0", "between 0 and 1"), ("--guard-alpha", "1.5", "between 0 and 1")])
+def test_diagnose_refuses_a_bad_count_or_level_before_writing(tmp_path, capsys, option, value, why):
     from pathlib import Path
 
     import tomli_w
@@ -199,4 +187,4 @@ def test_diagnose_refuses_a_significance_level_outside_zero_to_one_before_writin
     assert main(["diagnose", str(scene_file), "--data", str(dataset), "--out", str(out), option, value,
                  "--executor", "serial", "--no-cache", "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert option in err and "between 0 and 1" in err and not out.exists()
+    assert option in err and why in err and not out.exists()

@@ -35,22 +35,17 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..jsonable import dumps
-    from ..fit.diagnose import DEFAULT_ALPHA, DEFAULT_BASE_PARAMETERS, DEFAULT_GUARD_ALPHA, diagnose, format_report
+    from ..fit.diagnose import DEFAULT_BASE_PARAMETERS, diagnose, format_report
     from ..errors import InputError
     if args.model_seeds < 1:
         raise InputError("--model-seeds", None, f"must be at least 1, got {args.model_seeds}", "give 4 (or 1 to assume the model's scatter)")
-    levels = {"--alpha": DEFAULT_ALPHA if args.alpha is None else args.alpha,
-              "--guard-alpha": DEFAULT_GUARD_ALPHA if args.guard_alpha is None else args.guard_alpha}
-    for option, level in levels.items():
-        if not 0.0 < level < 1.0:
-            raise InputError(option, None, f"must lie between 0 and 1, got {level}", "give a level such as 0.025 or 0.01")
+    levels = {name: level for name, level in (("alpha", args.alpha), ("guard_alpha", args.guard_alpha)) if level is not None}
     scene, targets = load_inputs(args)
     candidates = [c.strip() for c in args.candidates.split(",")] if args.candidates else None
     base = [b.strip() for b in args.base.split(",")] if args.base else DEFAULT_BASE_PARAMETERS
     with atomic_dir(args.out, args.overwrite) as tmp, executor_from_args(args) as executor:
-        report = diagnose(scene, targets, candidates, base, executor, alpha=levels["--alpha"],
-                          guard_alpha=levels["--guard-alpha"], model_seeds=args.model_seeds,
-                          extra_signature_seeds=args.extra_signature_seeds)
+        report = diagnose(scene, targets, candidates, base, executor, model_seeds=args.model_seeds,
+                          extra_signature_seeds=args.extra_signature_seeds, **levels)
         text = format_report(report)
         (tmp / "diagnosis.json").write_text(dumps(report, indent=2) + "\n")
         (tmp / "diagnosis.txt").write_text(text + "\n")

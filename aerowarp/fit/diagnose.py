@@ -522,6 +522,14 @@ def extension_seeds_of(scene, count: int, extra: int) -> list[int]:
     return [first + j for j in range(int(extra))]
 
 
+def check_levels(alpha: float, guard_alpha: float) -> None:
+    """Refuse a significance level [1] outside (0, 1), naming its option."""
+    from ..errors import InputError
+    for option, level in (("--alpha", alpha), ("--guard-alpha", guard_alpha)):
+        if not 0.0 < level < 1.0:
+            raise InputError(option, None, f"must lie between 0 and 1, got {level}", "give a level such as 0.025 or 0.01")
+
+
 def base_variants(scene, base_parameters: Sequence[str] = DEFAULT_BASE_PARAMETERS,
                   base_step: float = DEFAULT_BASE_STEP) -> dict[str, dict]:
     """{base parameter: the override that steps it by ``base_step`` [1] relative}: the base sensitivities' scenes."""
@@ -673,6 +681,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     base_values = {p: _get_path(scene, p) for p in base_parameters}
     seeds = model_seeds_of(scene, model_seeds)
     signature_seeds = signature_seeds_of(scene, model_seeds)
+    check_levels(alpha, guard_alpha)
     more = extension_seeds_of(scene, model_seeds, model_seeds if extra_signature_seeds is None else extra_signature_seeds)
 
     base_scenes = scenes_for_targets(scene, sims)
