@@ -98,7 +98,7 @@ def main() -> int:
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
 
-    with selftest.outside_registered():   # the outside effect is a row of the table too
+    with selftest.outside_registered():   # the outside effects are rows of the table too
         raw = read_scene_table(args.scene) if args.scene is not None else None
         scene = selftest.model_scene(selftest.model_table(args.particles, args.speed, args.mass_scaling, raw))
         scene = scene.with_overrides(parse_set(args.set)) if args.set else scene

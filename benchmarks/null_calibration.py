@@ -27,7 +27,6 @@ from scipy import stats
 
 
 def main() -> int:
-    from aerowarp.effects.base import list_effects
     from aerowarp.fit import selftest
     from aerowarp.fit.cache import RunCache
     from aerowarp.fit.compare import load_targets
@@ -50,7 +49,7 @@ def main() -> int:
     raw = read_scene_table(args.scene) if args.scene is not None else None
     scene = selftest.model_scene(selftest.model_table(args.particles, raw=raw))
     scene = scene.with_overrides(parse_set(args.set)) if args.set else scene
-    candidates = [e.name for e in list_effects() if e.name != selftest.OUTSIDE]
+    candidates = selftest.library_effects()
     t_by_quantity: dict[str, list[float]] = {}
     t_by_segment: dict[tuple, list[float]] = {}
     dofs, flagged = [], []

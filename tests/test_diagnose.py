@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, RELIABILITY_TARGET, Candidate, bounded_coefficient, drop_p_value, format_report,
-                                   fitted_signature_term, linear_diagnosis, needs_refinement, orthonormal_basis, project_out,
-                                   refine_best_candidate, signature_alignment, signature_reliability)
+from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, REFINE_MIN_RELIABILITY, RELIABILITY_TARGET, Candidate,
+                                   bounded_coefficient, drop_p_value, format_report, fitted_signature_term, linear_diagnosis,
+                                   needs_refinement, orthonormal_basis, project_out, refine_best_candidate,
+                                   signature_alignment, signature_reliability)
 from aerowarp.fit.error_measures import overall_error, regime_errors
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
@@ -124,6 +125,36 @@ def test_a_leftover_the_best_candidate_alone_explains_at_about_its_size_names_th
     assert same_effect_leftover(unexplained, {"cryo": fits["rate"], "rate": fits["cryo"]}, 1.2) == unexplained
     no_candidate = decide([], [], [segment], None, 0.01)
     assert same_effect_leftover(no_candidate, fits, 1.2) == no_candidate
+
+
+def test_a_leftover_names_its_candidate_only_where_its_signature_is_trusted_to_size_it():
+    """The same data and the same noisy signature (a level over the plateau, fitted at about 1.3 of it over both
+    tests and needed at 1.6 in test b): a law whose signature the residual follows is named with its leftover; a
+    structural candidate with that partly seed-noise signature (reliability < 10) stays "unexplained", and one with a
+    reliable signature is named again."""
+    level = np.where(LABELS == "plateau", 1.0, 0.0)
+    weighted = [Block(t, "stress_pa", "curve", X, X, np.ones_like(X), s * np.ones_like(X), 0.05, LABELS, 10.0)
+                for t, s in (("a", 0.3), ("b", 1.0))]
+
+    def verdicts(seed, scale):
+        rng = np.random.default_rng(seed)
+        residual = [0.06 * noise(rng) + 3.0 * level, 0.2 * noise(rng) + 4.8 * level]
+        mean, deviations = _seed_signature(rng, [3.0 * level, 3.0 * level], scale=scale)
+        out = {}
+        for structural in (False, True):
+            candidate = Candidate("level", mean, seed_deviations=deviations, structural=structural)
+            report = linear_diagnosis(weighted, residual, BASE, [candidate, CANDIDATES[0]])
+            out[structural] = (report["verdict"], report["candidates"][0]["signature_reliability"])
+        return out
+
+    noisy = verdicts(94, 1.5)
+    law, structural = noisy[False][0], noisy[True][0]
+    assert noisy[True][1] < REFINE_MIN_RELIABILITY
+    assert law["kind"] == "effect" and law["effect"] == "level" and "it leaves a residual in regime plateau (b" in law["text"]
+    assert structural["kind"] == "unexplained" and structural["partial_candidate"] == "level"
+    reliable = verdicts(91, 1.0)
+    assert reliable[True][1] >= REFINE_MIN_RELIABILITY and reliable[True][0]["kind"] == "effect"
+    assert "it leaves a residual" in reliable[True][0]["text"]
 
 
 def test_candidates_are_corrected_for_their_number_by_min_p_between_the_raw_p_value_and_bonferroni():

@@ -5,6 +5,7 @@ effect it fitted, model runs shared between cases through the cache). The accura
 cases are in benchmarks/README.md (benchmarks/hidden_effects.py).
 """
 
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -17,8 +18,9 @@ from aerowarp.fit.cache import RunCache
 from aerowarp.fit.compare import model_seeds_of
 from aerowarp.fit.diagnose import RELIABILITY_TARGET, extension_seeds_of, signature_seeds_of
 from aerowarp.fit.executor import Executor
-from aerowarp.fit.selftest import (OUTSIDE, UNIFORM_PARTICLES, hidden_overrides, make_cases, model_scene, model_table,
-                                   outside_signature, outside_registered, right_regimes, run_selftest, summarize)
+from aerowarp.fit.selftest import (LUBRICATED_PLATENS, OUTSIDE, SHEAR_WEAK_BONDS, UNIFORM_PARTICLES, hidden_overrides,
+                                   make_cases, model_scene, model_table, outside_signature, outside_registered, right_regimes,
+                                   run_selftest, summarize)
 from aerowarp.scene import read_scene_table
 
 
@@ -52,14 +54,14 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
 @pytest.mark.slow
 def test_the_outside_effects_right_regimes_are_the_designs_regimes(tmp_path):
     """The regimes the benchmark accepts the outside effect to be reported in: those with a significant segment of its
-    noise-free signature under the design's noise, or the most significant one (here 2 model seeds, 3 replicates)."""
+    noise-free signature under the design's noise (here 2 model seeds, 3 replicates)."""
     with outside_registered(), Executor(backend="serial", cache=RunCache(tmp_path / "cache"), progress=False) as executor:
         signature = outside_signature(model_scene(), executor, tmp_path, hidden_overrides(model_scene(), OUTSIDE, 0.9),
                                       model_seeds=2, replicates=3)
     places = set(REGIMES) | {f"feature:{name}" for name in selftest.AS_MADE_FEATURES}   # a feature is its own segment
     assert signature and len({row["regime"] for row in signature}) == len(signature) <= len(places)
     assert [row["p_corrected"] for row in signature] == sorted(row["p_corrected"] for row in signature)
-    assert right_regimes(signature) and set(right_regimes(signature)) <= places
+    assert set(right_regimes(signature)) <= places
     assert OUTSIDE not in [e.name for e in list_effects()]   # registered only while the self-test runs
 
 
@@ -92,9 +94,9 @@ def test_the_model_table_resizes_and_reloads_any_model_scene():
 
 
 def test_the_outside_mechanisms_alternate_and_change_what_they_name():
-    cases = make_cases(n_per_effect=0, n_null=1, outside=3)
-    assert [c.effect for c in cases] == [None, OUTSIDE, UNIFORM_PARTICLES, OUTSIDE]
-    assert all(0.0 < c.strength <= 0.9 for c in cases[1:])
+    cases = make_cases(n_per_effect=0, n_null=1, outside=5)
+    assert [c.effect for c in cases] == [None, OUTSIDE, UNIFORM_PARTICLES, SHEAR_WEAK_BONDS, LUBRICATED_PLATENS, OUTSIDE]
+    assert all(0.0 < c.strength <= 1.0 for c in cases[1:])
     scene = model_scene()
     assert hidden_overrides(scene, None, 0.0) == {}
     assert hidden_overrides(scene, OUTSIDE, 0.5) == {f"effects.{OUTSIDE}.softening": 0.5}
@@ -102,15 +104,39 @@ def test_the_outside_mechanisms_alternate_and_change_what_they_name():
     assert narrowed == pytest.approx(0.4 * scene.structure.radius_std_m)
 
 
-def test_the_right_regimes_are_those_an_outside_mechanism_breaks_or_else_its_most_significant():
+@pytest.mark.parametrize("name, field", [(OUTSIDE, "ks_n_per_m"), (SHEAR_WEAK_BONDS, "bond_shear_strength_pa"),
+                                         (LUBRICATED_PLATENS, "wall_friction")])
+def test_each_outside_effect_scales_its_one_material_value_and_is_never_a_candidate(name, field):
+    """An outside effect at strength s multiplies one material value by (1 - s) and leaves the rest; at null it changes
+    nothing; it is registered only inside the self-test and never among the diagnosis's candidates."""
+    scene = model_scene()
+    material, protocol, structure = scene.get("material"), scene.get("protocol"), None
+    with outside_registered():
+        effect = selftest.outside_effects()[name]
+        assert name in [e.name for e in list_effects()] and name not in selftest.library_effects()
+        assert effect.applied(material, protocol, structure, effect.default_params())[0] is material
+        params = dataclasses.replace(effect.default_params(), **{effect.strength: 0.25})
+        changed = effect.applied(material, protocol, structure, params)[0]
+    assert getattr(changed, field) == pytest.approx(0.75 * getattr(material, field))
+    others = [f.name for f in dataclasses.fields(material) if f.name != field]
+    assert all(getattr(changed, f) == getattr(material, f) for f in others)
+    assert name not in [e.name for e in list_effects()]
+
+
+def test_the_right_regimes_are_those_an_outside_mechanism_breaks_and_one_that_breaks_none_is_judged_as_null():
     rows = [{"regime": "plateau", "p_corrected": 1e-9}, {"regime": "yield", "p_corrected": 0.002},
             {"regime": "elastic", "p_corrected": 0.4}]
+    unseen = [dict(row, p_corrected=0.5) for row in rows]
     assert right_regimes(rows) == ["plateau", "yield"]
-    assert right_regimes([dict(row, p_corrected=0.5) for row in rows]) == ["plateau"]
+    assert right_regimes(unseen) == []
     results = [{"case": 7, "hidden": OUTSIDE, "verdict": "unexplained", "regime": "yield"},
-               {"case": 8, "hidden": UNIFORM_PARTICLES, "verdict": "unexplained", "regime": "elastic"}]
-    outcome = summarize(results, {7: rows, 8: rows})["outside"]
-    assert [o["correct"] for o in outcome] == [True, False]
+               {"case": 8, "hidden": UNIFORM_PARTICLES, "verdict": "unexplained", "regime": "elastic"},
+               {"case": 9, "hidden": OUTSIDE, "verdict": "none", "regime": None},
+               {"case": 10, "hidden": OUTSIDE, "verdict": "unexplained", "regime": "plateau"},
+               {"case": 11, "hidden": OUTSIDE, "verdict": "none", "regime": None}]
+    outcome = summarize(results, {7: rows, 8: rows, 9: unseen, 10: unseen, 11: rows})["outside"]
+    assert [o["correct"] for o in outcome] == [True, False, True, False, False]
+    assert [o["detectable"] for o in outcome] == [True, True, False, False, True]
 
 
 def test_a_different_draw_seed_draws_disjoint_specimens_and_too_many_replicates_are_refused(tmp_path):

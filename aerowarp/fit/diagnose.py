@@ -61,7 +61,9 @@ Method (linear, with common random numbers):
    (``candidates_on_segment``): if none can, the missing mechanism acts on that quantity
    (:mod:`aerowarp.fit.verdict`); one left after the best candidate that the candidate alone explains there, at
    about its size over all the data, is that effect sized a little off by the first-order model, and names it
-   (:func:`~aerowarp.fit.verdict.same_effect_leftover`). The family-wise false-positive rate is at most
+   (:func:`~aerowarp.fit.verdict.same_effect_leftover`) where the candidate's signature is trusted to size it
+   (:func:`signature_trusted`, as in step 8: a structural candidate's partly seed-noise signature is not; lubricated
+   platens, outside the library, were so blamed on pruning dead ends). The family-wise false-positive rate is at most
    ``alpha + guard_alpha`` (candidates, then segments);
 8. refinement: a verdict that leaves a residual after its best candidate (unexplained, or named with a leftover)
    whose best candidate was fitted more than ``REFINE_TOLERANCE``
@@ -132,13 +134,19 @@ MAX_REFINEMENTS = 2
 """Re-measurements of the best candidate's signature (step 8) at most."""
 
 
+def signature_trusted(row: dict) -> bool:
+    """Whether a candidate's signature (its report ``row``) is trusted to size it beyond its fit over all the data:
+    reliable (:data:`REFINE_MIN_RELIABILITY`), or aligned with the residual if the candidate is not structural."""
+    return row["signature_reliability"] >= REFINE_MIN_RELIABILITY or (row["signature_aligned"] and not row["structural"])
+
+
 def needs_refinement(row: dict, measured_at: float) -> bool:
     """Whether step 8 re-measures a candidate (its report ``row``) whose signature is the secant to ``measured_at``
     [probe strengths]: fitted more than :data:`REFINE_TOLERANCE` away from it, at or above the first-order floor,
-    with a reliable signature (:data:`REFINE_MIN_RELIABILITY`), or an aligned one if it is not structural."""
+    with a trusted signature (:func:`signature_trusted`)."""
     coefficient = float(row["coefficient"])
-    trusted = row["signature_reliability"] >= REFINE_MIN_RELIABILITY or (row["signature_aligned"] and not row["structural"])
-    return coefficient >= FIRST_ORDER_FLOOR and abs(coefficient - measured_at) > REFINE_TOLERANCE * measured_at and trusted
+    return (coefficient >= FIRST_ORDER_FLOOR and abs(coefficient - measured_at) > REFINE_TOLERANCE * measured_at
+            and signature_trusted(row))
 
 
 MIN_SIGNATURE_RELIABILITY = 2.0
@@ -452,8 +460,9 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         retuned = _stack(residual) - _column_matrix(base_columns, base_names, n_points) @ delta_base
         fits = segment_fits(verdict, blocks, _split(retuned, blocks), candidates)
         verdict["candidates_on_segment"] = fits
-        partial = next((row["coefficient"] for row in rows if row["effect"] == verdict["partial_candidate"]), 0.0)
-        verdict = same_effect_leftover(verdict, fits, partial)
+        partial = next((row for row in rows if row["effect"] == verdict["partial_candidate"]), None)
+        if partial is not None and signature_trusted(partial):
+            verdict = same_effect_leftover(verdict, fits, partial["coefficient"])
         verdict["text"] += reach_note(verdict, fits)
     return {
         "points": n_points, "base_parameters": base_names, "base_rank": rank,

@@ -7,10 +7,12 @@ area (:data:`AS_MADE_FEATURES`). The design has three tests
 (§6.1): a cyclic compression at the reference rate and room temperature (unloading loops, into the
 granular regime past 60 %), a monotonic test at 100x the reference rate, and one at -196 °C. The
 model (same scene, its own structure seed, no effect) is then diagnosed against the data; where an
-effect is named it is added (fitted) and the error before and after is recorded. An effect outside the
-library (``outside_ks_softening``: the ball shear stiffness ks falls; registered only to make data) checks
-that a mechanism no candidate has is reported as an unexplained residual, in the regime where its own
-noise-free signature (after projecting out the base parameters) is significant under the design's noise.
+effect is named it is added (fitted) and the error before and after is recorded. Mechanisms outside the
+library (:data:`OUTSIDE_MECHANISMS`: softer ball shear stiffness, shear-weak bonds and lubricated platens,
+registered only to make data, and more uniform particles) check that a mechanism no candidate has is reported
+as an unexplained residual, in a regime where its own noise-free signature (after projecting out the base
+parameters) is significant under the design's noise; one whose signature is significant nowhere cannot be
+seen by the design, and is judged like a null case (:func:`outside_outcome`).
 
 Because the model's simulations (base, sensitivities, signatures) do not depend on the data, they are
 computed once and shared by every case through the run cache.
@@ -64,40 +66,52 @@ THESIS_STRENGTHS = {
 """Hidden strengths (log-uniform in [lo, hi], absolute) for the effects the thesis measured: its value
 within a factor ~1.5 either way (docs/effects.md, "Hidden-effect benchmark")."""
 OUTSIDE = "outside_ks_softening"
-"""The effect outside the library (:mod:`aerowarp.fit.outside_effect`); importing that module registers it, so this
-module names it without importing it: the library's candidates stay the built-in ones until a self-test runs."""
+"""An effect outside the library (:mod:`aerowarp.fit.outside_effect`: the ball shear stiffness ks falls); importing that
+module registers it, so this module names it without importing it: the library's candidates stay the built-in ones
+until a self-test runs."""
+SHEAR_WEAK_BONDS = "outside_shear_weak_bonds"
+"""An effect outside the library (:mod:`aerowarp.fit.outside_effect`): the bond shear strength falls."""
+LUBRICATED_PLATENS = "outside_lubricated_platens"
+"""An effect outside the library (:mod:`aerowarp.fit.outside_effect`): the platen friction falls."""
+OUTSIDE_EFFECTS = (OUTSIDE, SHEAR_WEAK_BONDS, LUBRICATED_PLATENS)
+"""The outside mechanisms that are registered effects (only while a self-test runs)."""
 UNIFORM_PARTICLES = "outside_uniform_particles"
-"""A second mechanism outside the library, in the structure rather than the laws: the primary particles are more
+"""A mechanism outside the library, in the structure rather than the laws: the primary particles are more
 uniform than the model's (``structure.radius_std_m`` x (1 - strength)). An effect cannot regenerate the DLCA
 structure, so the data are made with that scene change directly (:func:`hidden_overrides`)."""
 UNIFORM_PARTICLES_PROBE = 0.6
 """Probe strength [1] of :data:`UNIFORM_PARTICLES` (the radius spread x 0.4), for the hidden-strength draw."""
-OUTSIDE_MECHANISMS = (OUTSIDE, UNIFORM_PARTICLES)
+OUTSIDE_MECHANISMS = (OUTSIDE, UNIFORM_PARTICLES, SHEAR_WEAK_BONDS, LUBRICATED_PLATENS)
 """The mechanisms outside the library, in the order ``--outside N`` cycles through them."""
 
 
-def outside_effect() -> Effect:
-    """The effect outside the library (:mod:`aerowarp.fit.outside_effect`), registered only while data are made."""
+def library_effects() -> list[str]:
+    """The names of the registered effects but the outside ones: the diagnosis's candidates."""
+    return [e.name for e in list_effects() if e.name not in OUTSIDE_EFFECTS]
+
+
+def outside_effects() -> dict[str, Effect]:
+    """{name: effect} of the effects outside the library (:mod:`aerowarp.fit.outside_effect`)."""
     from . import outside_effect as module
-    return module.OUTSIDE_EFFECT
+    return module.OUTSIDE_EFFECTS
 
 
 @contextlib.contextmanager
 def outside_registered():
-    """Register the outside effect here and in every worker process started meanwhile (via the plug-in variable), and
-    remove both on exit: outside a self-test, a diagnosis's candidates are the library's own."""
+    """Register the outside effects here and in every worker process started meanwhile (via the plug-in variable), and
+    remove them on exit: outside a self-test, a diagnosis's candidates are the library's own."""
     import os
     from ..effects.base import PLUGIN_ENV, unregister_effect
     module, before = "aerowarp.fit.outside_effect", os.environ.get(PLUGIN_ENV)
     modules = [m for m in (before or "").split(os.pathsep) if m]
-    known = OUTSIDE in [e.name for e in list_effects()]
     os.environ[PLUGIN_ENV] = os.pathsep.join(modules + ([] if module in modules else [module]))
-    register_effect(outside_effect(), replace=True)
+    for effect in outside_effects().values():
+        register_effect(effect, replace=True)
     try:
         yield
     finally:
-        if not known:
-            unregister_effect(OUTSIDE)
+        for name in OUTSIDE_EFFECTS:
+            unregister_effect(name)
         if before is None:
             os.environ.pop(PLUGIN_ENV, None)
         else:
@@ -129,7 +143,7 @@ def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: i
     case indices, and a different ``seed`` draws new ones (e.g. more null data sets, disjoint from a main run's)."""
     rng = np.random.default_rng(seed)
     cases = []
-    names = [e.name for e in list_effects() if e.name != OUTSIDE] if effects is None else list(effects)
+    names = library_effects() if effects is None else list(effects)
     plan = ([n for n in names for _ in range(n_per_effect)] + [None] * n_null
             + [OUTSIDE_MECHANISMS[j % len(OUTSIDE_MECHANISMS)] for j in range(outside)])
     for k, name in enumerate(plan):
@@ -171,7 +185,7 @@ def hidden_overrides(scene, name: str | None, strength: float) -> dict:
 
 
 def _hidden_effect(name: str) -> Effect:
-    return outside_effect() if name == OUTSIDE else get_effect(name)
+    return outside_effects()[name] if name in OUTSIDE_EFFECTS else get_effect(name)
 
 
 def model_scene(raw: dict | None = None):
@@ -298,7 +312,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
     started = time.perf_counter()
     dataset = write_dataset(folder / f"case_{case.index:02d}", case, scene, executor, replicates=replicates, observed=observed)
     targets = load_targets(dataset)
-    candidates = [e.name for e in list_effects() if e.name != OUTSIDE]
+    candidates = library_effects()
     report = diagnose(scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds,
                       extra_signature_seeds=extra_signature_seeds)
     verdict = report["verdict"]
@@ -381,18 +395,32 @@ def outside_signature(scene, executor, folder: Path, hidden: dict, observed: tup
 
 def right_regimes(signature: list[dict], alpha: float = DEFAULT_GUARD_ALPHA) -> list[str]:
     """The regimes an outside mechanism should be reported in (``signature``: :func:`outside_signature`): every one it
-    breaks at the diagnosis's residual level (corrected p < ``alpha``), or the most significant one when it breaks none; a
-    mechanism that breaks every regime (the uniform particles) has every regime right."""
-    return [row["regime"] for row in signature if row["p_corrected"] < alpha] or [row["regime"] for row in signature[:1]]
+    breaks at the diagnosis's residual level (corrected p < ``alpha``); a mechanism that breaks every regime (the
+    uniform particles) has every regime right; none: the design cannot see the mechanism (:func:`outside_outcome`)."""
+    return [row["regime"] for row in signature if row["p_corrected"] < alpha]
+
+
+def outside_outcome(result: dict, signature: list[dict] | None) -> dict:
+    """How the diagnosis did on an outside mechanism's case ``result`` (``signature``: :func:`outside_signature`, None
+    where not measured). Right: "unexplained residual" in a regime the mechanism breaks. Where its noise-free
+    signature breaks no regime, the design cannot see it, the data are as good as a null case's, and right is what it
+    is for a null case: "no significant missing effect". Where the signature was not measured, any unexplained residual."""
+    right = None if signature is None else right_regimes(signature)
+    detectable = right != []
+    if detectable:
+        correct = result["verdict"] == "unexplained" and (right is None or result["regime"] in right)
+    else:
+        correct = result["verdict"] == "none"
+    return {"case": result["case"], "mechanism": result["hidden"], "verdict": result["verdict"], "regime": result["regime"],
+            "detectable": detectable, "right_regimes": right, "signature": signature, "correct": correct}
 
 
 def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = None) -> dict:
     """Top-1 accuracy, median error drop, false-positive rate and the outside mechanisms' outcomes (``signatures``:
-    {case index: :func:`outside_signature`}, judged by :func:`right_regimes`)."""
+    {case index: :func:`outside_signature`}, judged by :func:`outside_outcome`)."""
     effect_cases = [r for r in results if r["hidden"] is not None and r["hidden"] not in OUTSIDE_MECHANISMS]
     null_cases = [r for r in results if r["hidden"] is None]
     outside_cases = [r for r in results if r["hidden"] in OUTSIDE_MECHANISMS]
-    right = {case: right_regimes(rows) for case, rows in (signatures or {}).items()}
     named = [r for r in effect_cases if "error_drop" in r and r["correct"]]
     drops = [r["error_drop"] for r in named]
     drops_all = [r["error_drop_with_observables"] for r in named]
@@ -413,10 +441,7 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
         "median_systematic_error_drop": float(np.median(drops_systematic)) if drops_systematic else None,
         "within_noise_after_add_effect": float(np.mean([r["error_after"] <= r["noise_level"] for r in named])) if named else None,
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
-        "outside": [{"mechanism": r["hidden"], "verdict": r["verdict"], "regime": r["regime"],
-                     "right_regimes": right.get(r["case"]), "signature": (signatures or {}).get(r["case"]),
-                     "correct": r["verdict"] == "unexplained" and (not right.get(r["case"]) or r["regime"] in right[r["case"]])}
-                    for r in outside_cases],
+        "outside": [outside_outcome(r, (signatures or {}).get(r["case"])) for r in outside_cases],
     }
 
 
@@ -443,4 +468,8 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
                 signatures = {case.index: outside_signature(scene, executor, base, hidden_overrides(scene, case.effect, case.strength),
                                                             observed, model_seeds, replicates)
                               for case in cases if case.effect in OUTSIDE_MECHANISMS}
-    return {"cases": results, "summary": summarize(results, signatures), "seconds": time.perf_counter() - started}
+    summary = summarize(results, signatures)
+    by_case = {r["case"]: r for r in results}
+    for outcome in summary["outside"]:   # judged against its signature, not only "not blamed on a library effect"
+        by_case[outcome["case"]]["correct"] = outcome["correct"]
+    return {"cases": results, "summary": summary, "seconds": time.perf_counter() - started}
