@@ -111,20 +111,25 @@ def test_an_unexplained_verdict_says_whether_any_candidate_could_reach_the_faili
 
 def test_a_leftover_the_best_candidate_alone_explains_at_about_its_size_names_that_candidate():
     segment = {"test": "cryo", "quantity": "stress_pa", "regime": "plateau", "shape": "level", "t": 6.6, "p_corrected": 1e-4}
-    row = {"effect": "cryo", "significant": True, "resolvable": True, "t": 26.0}
+    row = {"effect": "cryo", "significant": True, "resolvable": True, "t": 26.0, "coefficient": 1.2, "p_value_corrected": 1e-9}
     unexplained = decide([row], [{"effects": ["cryo"], "separations": []}], [segment], [segment], 0.01)
     assert unexplained["kind"] == "unexplained" and unexplained["partial_candidate"] == "cryo"
     residual = np.array([-1.0, -1.1, -0.9])
     fits = {"cryo": segment_fit(residual, np.array([-0.77, -0.8, -0.74]), (0.0, np.inf)),
             "rate": segment_fit(residual, np.array([-0.5, 0.0, 0.3]), (0.0, np.inf))}
-    named = same_effect_leftover(unexplained, fits, 1.2)
+    named = same_effect_leftover(unexplained, fits, row)
     assert named["kind"] == "effect" and named["effect"] == "cryo" and named["partial_candidate"] == "cryo"
     assert named["text"].startswith("missing effect: cryo; it leaves a residual in regime plateau (cryo, level, t = 6.6)")
-    assert "at 1.3 probe strengths against 1.2 over all the data" in named["text"]
-    assert same_effect_leftover(unexplained, fits, 0.5) == unexplained           # 2.6x its global size: not the same
-    assert same_effect_leftover(unexplained, {"cryo": fits["rate"], "rate": fits["cryo"]}, 1.2) == unexplained
-    no_candidate = decide([], [], [segment], None, 0.01)
-    assert same_effect_leftover(no_candidate, fits, 1.2) == no_candidate
+    assert "which cryo alone explains 100% of at 1.3 probe strengths against 1.2 over all the data" in named["text"]
+    assert same_effect_leftover(unexplained, fits, dict(row, coefficient=0.5)) == unexplained   # 2.6x its global size
+    assert same_effect_leftover(unexplained, {"cryo": fits["rate"], "rate": fits["cryo"]}, row) == unexplained
+    weak = dict(row, significant=False, p_value_corrected=0.033)
+    no_candidate = decide([weak], [], [segment], None, 0.01)
+    assert no_candidate["kind"] == "unexplained" and no_candidate["partial_candidate"] is None
+    named_weak = same_effect_leftover(no_candidate, fits, weak)   # the top-ranked candidate, not significant alone
+    assert named_weak["kind"] == "effect" and named_weak["effect"] == "cryo" and named_weak["ambiguity_group"] == ["cryo"]
+    assert named_weak["text"].startswith("missing effect: cryo; over all the data it is not significant (corrected p "
+                                         "0.033), but the residual in regime plateau (cryo, level, t = 6.6) is")
 
 
 def test_a_leftover_names_its_candidate_only_where_its_signature_is_trusted_to_size_it():

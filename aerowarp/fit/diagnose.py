@@ -59,9 +59,11 @@ Method (linear, with common random numbers):
    null to the probe says nothing about a threshold effect at a few per cent of it); an
    "unexplained residual" verdict says whether any candidate could explain its segment within that reach
    (``candidates_on_segment``): if none can, the missing mechanism acts on that quantity
-   (:mod:`aerowarp.fit.verdict`); one left after the best candidate that the candidate alone explains there, at
-   about its size over all the data, is that effect sized a little off by the first-order model, and names it
-   (:func:`~aerowarp.fit.verdict.same_effect_leftover`) where the candidate's signature is trusted to size it
+   (:mod:`aerowarp.fit.verdict`); one left after the best candidate (or, where none was significant, beside the
+   top-ranked one, :func:`leftover_candidate`) that the candidate alone explains there, at about its size over all
+   the data, is that effect sized a little off by the first-order model, or a weak effect whose evidence lies mostly
+   in that segment, and names it (:func:`~aerowarp.fit.verdict.same_effect_leftover`; an unexplained verdict counts
+   against the false-positive rate as much as a named one) where the candidate's signature is trusted to size it
    (:func:`signature_trusted`, as in step 8: a structural candidate's partly seed-noise signature is not; lubricated
    platens, outside the library, were so blamed on pruning dead ends). The family-wise false-positive rate is at most
    ``alpha + guard_alpha`` (candidates, then segments);
@@ -138,6 +140,18 @@ def signature_trusted(row: dict) -> bool:
     """Whether a candidate's signature (its report ``row``) is trusted to size it beyond its fit over all the data:
     reliable (:data:`REFINE_MIN_RELIABILITY`), or aligned with the residual if the candidate is not structural."""
     return row["signature_reliability"] >= REFINE_MIN_RELIABILITY or (row["signature_aligned"] and not row["structural"])
+
+
+def leftover_candidate(verdict: dict, rows: Sequence[dict]) -> dict | None:
+    """The candidate (report row) an "unexplained residual" could be more of (step 7): the best candidate it was left
+    after, or, where no candidate was significant, the top-ranked one if it could be named at all (resolvable, at
+    or above the first-order floor, lowering chi^2)."""
+    if verdict.get("partial_candidate") is not None:
+        return next((row for row in rows if row["effect"] == verdict["partial_candidate"]), None)
+    top = rows[0] if rows else None
+    if top is not None and top["resolvable"] and abs(top["coefficient"]) >= FIRST_ORDER_FLOOR and top["chi2_drop"] > 0:
+        return top
+    return None
 
 
 def needs_refinement(row: dict, measured_at: float) -> bool:
@@ -460,9 +474,9 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         retuned = _stack(residual) - _column_matrix(base_columns, base_names, n_points) @ delta_base
         fits = segment_fits(verdict, blocks, _split(retuned, blocks), candidates)
         verdict["candidates_on_segment"] = fits
-        partial = next((row for row in rows if row["effect"] == verdict["partial_candidate"]), None)
-        if partial is not None and signature_trusted(partial):
-            verdict = same_effect_leftover(verdict, fits, partial["coefficient"])
+        candidate = leftover_candidate(verdict, rows)
+        if candidate is not None and signature_trusted(candidate):
+            verdict = same_effect_leftover(verdict, fits, candidate)
         verdict["text"] += reach_note(verdict, fits)
     return {
         "points": n_points, "base_parameters": base_names, "base_rank": rank,

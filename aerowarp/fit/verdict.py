@@ -186,15 +186,17 @@ SAME_EFFECT_SIZE_RATIO = 2.0
 """Largest ratio [1] between the candidate's size on the leftover segment and over all the data for that reading."""
 
 
-def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], coefficient: float) -> dict:
-    """The verdict once more, where an "unexplained residual" left after the best candidate is that candidate's own
-    shape: no other candidate explains the failing segment better, it explains :data:`SAME_EFFECT_FRACTION` of it,
-    at a size within :data:`SAME_EFFECT_SIZE_RATIO` of its ``coefficient`` [probe strengths] over all the data. The
-    effect is then named: the first-order model sized it a little off in one segment (a cryogenic stiffening whose
-    plateau, where the noise is small, asks for slightly more of it than the rest of the data), which add-effect's
-    fit of the simulated effect settles; anything else is returned unchanged."""
-    name = verdict.get("partial_candidate")
-    if verdict.get("kind") != "unexplained" or name is None or not fits or coefficient == 0.0:
+def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], row: dict) -> dict:
+    """The verdict once more, where an "unexplained residual" is more of the candidate ``row`` (its report row: the
+    best candidate the residual was left after, or, where none was significant, the top-ranked one): no other
+    candidate explains the failing segment better, it explains :data:`SAME_EFFECT_FRACTION` of it, at a size within
+    :data:`SAME_EFFECT_SIZE_RATIO` of its coefficient [probe strengths] over all the data. The effect is then named:
+    the first-order model sized it a little off in one segment (a cryogenic stiffening whose plateau, where the noise
+    is small, asks for slightly more of it than the rest of the data), or the segment holds most of a weak effect's
+    evidence (a densification stiffening whose trace is one cubic term of a broken-bond curve), and add-effect's fit
+    of the simulated effect settles it; anything else is returned unchanged."""
+    name, coefficient = row["effect"], float(row["coefficient"])
+    if verdict.get("kind") != "unexplained" or not fits or coefficient == 0.0:
         return verdict
     best = max(fits, key=lambda candidate: fits[candidate]["explained_fraction"])
     fit = fits[best]
@@ -202,12 +204,20 @@ def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], coeff
     if (best != name or fit["explained_fraction"] < SAME_EFFECT_FRACTION
             or not 1.0 / SAME_EFFECT_SIZE_RATIO <= size_ratio <= SAME_EFFECT_SIZE_RATIO):
         return verdict
-    return {**verdict, "kind": "effect", "effect": name, "regime": None,
+    where = _where(verdict["residual_segment"])
+    share = f"{fit['explained_fraction']:.0%}"
+    sizes = f"at {fit['coefficient']:.2g} probe strengths against {coefficient:.2g} over all the data"
+    if verdict.get("partial_candidate") == name:
+        text = (f"{_named(name, verdict['ambiguity_group'])}; it leaves a residual in {where}, which {name} alone "
+                f"explains {share} of {sizes}")
+    else:
+        text = (f"missing effect: {name}; over all the data it is not significant (corrected p "
+                f"{row['p_value_corrected']:.2g}), but the residual in {where} is, and {name} alone explains {share} of "
+                f"it {sizes}")
+    return {**verdict, "kind": "effect", "effect": name, "regime": None, "partial_candidate": name,
+            "ambiguity_group": verdict.get("ambiguity_group") or [name],
             "leftover_coefficient": fit["coefficient"], "leftover_explained_fraction": fit["explained_fraction"],
-            "text": (f"{_named(name, verdict['ambiguity_group'])}; it leaves a residual in "
-                     f"{_where(verdict['residual_segment'])}, which {name} alone explains {fit['explained_fraction']:.0%} "
-                     f"of at {fit['coefficient']:.2g} probe strengths against {coefficient:.2g} over all the data: add it "
-                     "and diagnose again")}
+            "text": text + ": add it and diagnose again"}
 
 
 def loading_note(verdict: dict, inertial_number: float) -> str:
