@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 
 from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, REFINE_MIN_RELIABILITY, RELIABILITY_TARGET, Candidate,
-                                   bounded_coefficient, drop_p_value, format_report, fitted_signature_term, linear_diagnosis,
-                                   needs_refinement, orthonormal_basis, project_out, refine_best_candidate,
+                                   bounded_coefficient, drop_p_value, encompassing_first, format_report, fitted_signature_term,
+                                   linear_diagnosis, needs_refinement, orthonormal_basis, project_out, refine_best_candidate,
                                    signature_alignment, signature_reliability)
 from aerowarp.fit.error_measures import overall_error, regime_errors
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
-from aerowarp.fit.verdict import (ambiguity_groups, decide, drop_difference_sd, loading_note, missing_designs, reach_note,
-                                  same_effect_leftover, segment_fit, sizing_note, unresolvable_advice)
+from aerowarp.fit.verdict import (ambiguity_groups, decide, drop_difference_sd, encompassing_note, loading_note, missing_designs,
+                                  reach_note, same_effect_leftover, segment_fit, sizing_note, unresolvable_advice)
 
 X = np.linspace(0.0, 0.8, 120)
 LABELS = np.where(X < 0.04, "elastic", np.where(X < 0.6, "plateau", "densification"))
@@ -160,6 +160,35 @@ def test_a_leftover_names_its_candidate_only_where_its_signature_is_trusted_to_s
     reliable = verdicts(91, 1.0)
     assert reliable[True][1] >= REFINE_MIN_RELIABILITY and reliable[True][0]["kind"] == "effect"
     assert "it leaves a residual" in reliable[True][0]["text"]
+
+
+def test_a_significant_candidate_that_explains_what_the_first_does_and_more_is_named_first():
+    """Ranked alone, rolling resistance came before the hidden granular hardening (t = 7.1 against 6.7); fitted after
+    it, rolling resistance adds nothing (t = -0.5) while granular hardening stays significant after rolling resistance
+    (t = 6.0): granular hardening is named, and the verdict says why. Where each stays significant after the other,
+    or the first is not significant, the order stands."""
+    def rows():
+        return [{"effect": "rolling", "t": 7.1, "significant": True}, {"effect": "granular", "t": 6.7, "significant": True},
+                {"effect": "rate", "t": 5.0, "significant": False}]
+
+    def tests(p_granular_given_rolling, p_rolling_given_granular):
+        table = {("granular", "rolling"): {"t": 6.0, "p": p_granular_given_rolling},
+                 ("rolling", "granular"): {"t": -0.5, "p": p_rolling_given_granular}}
+        return lambda row, fitted: table.get((row["effect"], fitted["effect"]), {"t": 0.0, "p": 1.0})
+
+    swapped = encompassing_first(rows(), tests(1e-4, 0.7), 0.025)
+    assert [row["effect"] for row in swapped] == ["granular", "rolling", "rate"]
+    assert swapped[0]["given"] == {"effect": "rolling", "t": 6.0, "p": 1e-4}
+    verdict = {"kind": "effect", "effect": "granular"}
+    assert encompassing_note(verdict, swapped) == ("; rolling ranks first alone (t = 7.1) but adds nothing once granular "
+                                                   "is fitted (t = -0.5, p = 0.7), while granular stays significant "
+                                                   "after it (t = 6.0, p = 0.0001)")
+    for p_after, p_before in ((1e-4, 0.01), (0.03, 0.7)):   # both needed; or the second not significant after the first
+        kept = encompassing_first(rows(), tests(p_after, p_before), 0.025)
+        assert [row["effect"] for row in kept] == ["rolling", "granular", "rate"] and "given" not in kept[1]
+        assert encompassing_note({"kind": "effect", "effect": "rolling"}, kept) == ""
+    weak = [dict(row, significant=False) if row["effect"] == "rolling" else row for row in rows()]
+    assert encompassing_first(weak, tests(1e-4, 0.7), 0.025)[0]["effect"] == "rolling"
 
 
 def test_candidates_are_corrected_for_their_number_by_min_p_between_the_raw_p_value_and_bonferroni():

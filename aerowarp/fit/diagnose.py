@@ -39,7 +39,10 @@ Method (linear, with common random numbers):
    (:func:`~aerowarp.fit.multiplicity.min_p_adjusted`, the candidates' t statistics jointly Gaussian with
    the correlation the measured noise gives them: their signatures mostly point the same way, where
    Bonferroni would count each as an independent chance). Its best coefficient a_k is clipped to the
-   physical bounds, and its "t^2 drop" is the chi^2 it removes in units of the measured noise;
+   physical bounds, and its "t^2 drop" is the chi^2 it removes in units of the measured noise. The candidates
+   are ranked by their drops, and the first gives its place to another significant one that explains what it
+   does and more: significant once the first is fitted, while the first is not once that one is
+   (:func:`encompassing_first`; the noise after a fit counts the fitted signature's seed noise, as in step 7);
 5. candidates whose drops differ by less than ``ambiguity_chi2``, or than twice the noise's spread of that
    difference (:func:`~aerowarp.fit.verdict.drop_difference_sd`), and whose projected signatures point
    the same way form an ambiguity group; the extra test that separates two of them is a test design
@@ -90,8 +93,8 @@ from scipy import stats
 from .error_measures import ERROR_TABLES, overall_error, regime_errors
 from .multiplicity import min_p_adjusted
 from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite
-from .verdict import (FIRST_ORDER_FLOOR, ambiguity_groups, decide, loading_note, reach_note, same_effect_leftover, segment_fit,
-                      sizing_note)
+from .verdict import (FIRST_ORDER_FLOOR, ambiguity_groups, decide, encompassing_note, loading_note, reach_note,
+                      same_effect_leftover, segment_fit, sizing_note)
 
 DEFAULT_ALPHA = 0.025
 """Family-wise level [1] at which a library candidate is named (min-P over the candidates, step 4)."""
@@ -140,6 +143,26 @@ def signature_trusted(row: dict) -> bool:
     """Whether a candidate's signature (its report ``row``) is trusted to size it beyond its fit over all the data:
     reliable (:data:`REFINE_MIN_RELIABILITY`), or aligned with the residual if the candidate is not structural."""
     return row["signature_reliability"] >= REFINE_MIN_RELIABILITY or (row["signature_aligned"] and not row["structural"])
+
+
+def encompassing_first(rows: list[dict], given, alpha: float) -> list[dict]:
+    """Step 4b: the ranked ``rows`` with their first candidate A, if significant, replaced by another significant one
+    B that explains what A does and more: ``given(b, a)`` (the t-test of b once a is fitted) is significant at
+    ``alpha`` for B given A and not for A given B. Both rows then carry the test under "given" ({"effect", "t",
+    "p"}). Ranked alone, a candidate whose signature overlaps the hidden effect's and reaches further (rolling
+    resistance beside granular hardening) can come first; fitted after the hidden one, it adds nothing."""
+    if not rows or not rows[0]["significant"]:
+        return rows
+    lead = rows[0]
+    for other in rows[1:]:
+        if not other["significant"]:
+            continue
+        other_given_lead, lead_given_other = given(other, lead), given(lead, other)
+        if other_given_lead["p"] < alpha <= lead_given_other["p"]:
+            lead["given"] = {"effect": other["effect"], "t": lead_given_other["t"], "p": lead_given_other["p"]}
+            other["given"] = {"effect": lead["effect"], "t": other_given_lead["t"], "p": other_given_lead["p"]}
+            return [other] + [row for row in rows if row is not other]
+    return rows
 
 
 def leftover_candidate(verdict: dict, rows: Sequence[dict]) -> dict | None:
@@ -457,19 +480,30 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         row["below_first_order_floor"] = bool(detected and abs(row["coefficient"]) < FIRST_ORDER_FLOOR)
         row["significant"] = bool(detected and not row["below_first_order_floor"])
     rows.sort(key=lambda row: (not row["resolvable"], row["below_first_order_floor"], -row["chi2_drop"]))
+    by_name = {c.name: c for c in candidates}
+
+    def after(row) -> tuple[np.ndarray, NoiseEstimate]:
+        """(basis of the base and ``row``'s signature, the noise once it is fitted: its signature's seed noise too)."""
+        term = fitted_signature_term(by_name[row["effect"]], row["coefficient"]) if variance_terms is not None else None
+        return (orthonormal_basis(np.column_stack([jb, row["_s"]])),
+                noise if term is None else NoiseEstimate(whiten, blocks, [*variance_terms, term]))
+
+    def given(row, fitted) -> dict:
+        """The t-test of ``row``'s signature once the base and ``fitted`` are fitted."""
+        basis_after, noise_after = after(fitted)
+        return noise_after.t_test(project_out(basis_after, row["_s"]), z, row["_sided"])
+
+    rows = encompassing_first(rows, given, alpha)
     groups = ambiguity_groups(rows, ambiguity_chi2, designs_present)
     segments_after = None
     if rows and rows[0]["significant"]:
-        best_basis = orthonormal_basis(np.column_stack([jb, rows[0]["_s"]]))
-        best = next(c for c in candidates if c.name == rows[0]["effect"])
-        left_noise = fitted_signature_term(best, rows[0]["coefficient"]) if variance_terms is not None else None
-        noise_after = noise if left_noise is None else NoiseEstimate(whiten, blocks, [*variance_terms, left_noise])
-        segments_after = residual_segments(blocks, whiten, best_basis, z, noise_after)
+        basis_after, noise_after = after(rows[0])
+        segments_after = residual_segments(blocks, whiten, basis_after, z, noise_after)
     for row in rows:
         for scratch in ("_ps", "_s", "_sided"):
             row.pop(scratch)
     verdict = decide(rows, groups, segments_base, segments_after, guard_alpha, designs_present)
-    verdict["text"] += sizing_note(verdict, rows)
+    verdict["text"] += sizing_note(verdict, rows) + encompassing_note(verdict, rows)
     if verdict["kind"] == "unexplained":
         retuned = _stack(residual) - _column_matrix(base_columns, base_names, n_points) @ delta_base
         fits = segment_fits(verdict, blocks, _split(retuned, blocks), candidates)

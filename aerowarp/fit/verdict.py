@@ -151,6 +151,20 @@ def sizing_note(verdict: dict, rows: Sequence[dict]) -> str:
             f"(aerowarp calibrate), then fit {name} with add-effect")
 
 
+def encompassing_note(verdict: dict, rows: Sequence[dict]) -> str:
+    """What to add to a verdict whose named (or partial) candidate was moved first because it explains what the
+    candidate ranked first alone does and more (``given`` on the rows, aerowarp.fit.diagnose.encompassing_first);
+    "" otherwise."""
+    name = verdict.get("effect") or verdict.get("partial_candidate")
+    row = next((r for r in rows if r["effect"] == name), None)
+    if row is None or "given" not in row:
+        return ""
+    other = next(r for r in rows if r["effect"] == row["given"]["effect"])
+    return (f"; {other['effect']} ranks first alone (t = {other['t']:.1f}) but adds nothing once {name} is fitted "
+            f"(t = {other['given']['t']:.1f}, p = {other['given']['p']:.2g}), while {name} stays significant after it "
+            f"(t = {row['given']['t']:.1f}, p = {row['given']['p']:.2g})")
+
+
 def segment_fit(residual: np.ndarray, signature: np.ndarray, bounds: tuple[float, float],
                 reach: float = FIRST_ORDER_REACH) -> dict[str, float]:
     """How far a candidate reaches on one residual segment: its best coefficient (within ``bounds`` and at most
