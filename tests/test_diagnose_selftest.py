@@ -6,6 +6,7 @@ cases are in benchmarks/README.md (benchmarks/hidden_effects.py).
 """
 
 import dataclasses
+import pickle
 from pathlib import Path
 
 import pytest
@@ -117,6 +118,7 @@ def test_each_outside_effect_scales_its_one_material_value_and_is_never_a_candid
         assert effect.applied(material, protocol, structure, effect.default_params())[0] is material
         params = dataclasses.replace(effect.default_params(), **{effect.strength: 0.25})
         changed = effect.applied(material, protocol, structure, params)[0]
+        assert pickle.loads(pickle.dumps(params)) == params   # scenes carrying it go to Dask workers
     assert getattr(changed, field) == pytest.approx(0.75 * getattr(material, field))
     others = [f.name for f in dataclasses.fields(material) if f.name != field]
     assert all(getattr(changed, f) == getattr(material, f) for f in others)

@@ -146,7 +146,7 @@ def signature_trusted(row: dict) -> bool:
 
 
 def encompassing_first(rows: list[dict], given, alpha: float) -> list[dict]:
-    """Step 4b: the ranked ``rows`` with their first candidate A, if significant, replaced by another significant one
+    """Step 4's ranking: ``rows`` with their first candidate A, if significant, replaced by another significant one
     B that explains what A does and more: ``given(b, a)`` (the t-test of b once a is fitted) is significant at
     ``alpha`` for B given A and not for A given B. Both rows then carry the test under "given" ({"effect", "t",
     "p"}). Ranked alone, a candidate whose signature overlaps the hidden effect's and reaches further (rolling

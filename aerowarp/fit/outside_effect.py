@@ -1,4 +1,4 @@
-"""Effects OUTSIDE the library, for the hidden-effect self-test only.
+"""Effects OUTSIDE the library, for the hidden-effect self-test only. Each lowers one material value by a fraction s:
 
 - ``outside_ks_softening``: the ball shear stiffness ks falls.
 - ``outside_shear_weak_bonds``: the bonds' shear strength falls below their tensile strength (thesis Table 7 sets
@@ -25,39 +25,35 @@ class KsParams:
     softening: float = param(0.0, unit="1", doc="fractional fall of the ball shear stiffness ks", ge=0.0, lt=1.0)
 
 
-def _apply_ks(material, protocol, structure, params: KsParams):
-    return set_material(material, f"effects.{OUTSIDE}", ks_n_per_m=material.ks_n_per_m * (1.0 - params.softening)), structure
-
-
 @dataclasses.dataclass(frozen=True)
 class ShearWeakParams:
     weakening: float = param(0.0, unit="1", doc="fractional fall of the bond shear strength tau_c (Eq. 4)", ge=0.0, lt=1.0)
 
 
-def _apply_shear_weak(material, protocol, structure, params: ShearWeakParams):
-    weaker = material.bond_shear_strength_pa * (1.0 - params.weakening)
-    return set_material(material, f"effects.{SHEAR_WEAK_BONDS}", bond_shear_strength_pa=weaker), structure
-
-
 @dataclasses.dataclass(frozen=True)
 class LubricationParams:
+    # frictionless platens are a real test condition: the bound 1 is closed
     lubrication: float = param(0.0, unit="1", doc="fractional fall of the ball-platen friction coefficient", ge=0.0, le=1.0)
 
 
-def _apply_lubrication(material, protocol, structure, params: LubricationParams):
-    smoother = material.wall_friction * (1.0 - params.lubrication)
-    return set_material(material, f"effects.{LUBRICATED_PLATENS}", wall_friction=smoother), structure
+def _lowering(name: str, field: str, params: type, meaning: str, probe: float, regime: str) -> Effect:
+    """The effect ``name`` that multiplies the material value ``field`` by (1 - s), s the one parameter [1] of the
+    (module-level, so picklable) dataclass ``params``."""
+    strength = dataclasses.fields(params)[0].name
+
+    def apply(material, protocol, structure, values):
+        lowered = getattr(material, field) * (1.0 - getattr(values, strength))
+        return set_material(material, f"effects.{name}", **{field: lowered}), structure
+
+    return Effect(name=name, meaning=f"{meaning} (not a library candidate)", params=params, strength=strength, probe=probe,
+                  apply=apply, laws=(field,), regimes=(regime,), conditions="every test", shows_in=("room_temperature",))
 
 
 OUTSIDE_EFFECTS = {effect.name: register_effect(effect, replace=True) for effect in (
-    Effect(name=OUTSIDE, meaning="ball shear stiffness ks softens (not a library candidate)", params=KsParams,
-           strength="softening", probe=0.6, apply=_apply_ks, laws=("ks_n_per_m",), regimes=("plateau",),
-           conditions="every test", shows_in=("room_temperature",)),
-    Effect(name=SHEAR_WEAK_BONDS, meaning="bond shear strength falls below the tensile strength (not a library candidate)",
-           params=ShearWeakParams, strength="weakening", probe=0.6, apply=_apply_shear_weak,
-           laws=("bond_shear_strength_pa",), regimes=("yield",), conditions="every test", shows_in=("room_temperature",)),
-    Effect(name=LUBRICATED_PLATENS, meaning="lubricated platens: the platen friction falls (not a library candidate)",
-           params=LubricationParams, strength="lubrication", probe=0.8, apply=_apply_lubrication,
-           laws=("wall_friction",), regimes=("densification",), conditions="every test", shows_in=("room_temperature",)),
+    _lowering(OUTSIDE, "ks_n_per_m", KsParams, "ball shear stiffness ks softens", 0.6, "plateau"),
+    _lowering(SHEAR_WEAK_BONDS, "bond_shear_strength_pa", ShearWeakParams,
+              "bond shear strength falls below the tensile strength", 0.6, "yield"),
+    _lowering(LUBRICATED_PLATENS, "wall_friction", LubricationParams, "lubricated platens: the platen friction falls", 0.8,
+              "densification"),
 )}
 """{name: effect} of the effects outside the library, registered on import."""
