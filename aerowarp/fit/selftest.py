@@ -329,8 +329,8 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
            "refinements": [{k: v for k, v in step.items() if k != "verdict_before"} for step in report.get("refinements", [])]}
     if case.effect is None:
         out["correct"] = verdict["kind"] == "none"
-    elif case.effect in OUTSIDE_MECHANISMS:
-        out["correct"] = verdict["kind"] != "effect"
+    elif case.effect in OUTSIDE_MECHANISMS:   # judged again against its signature once that is measured (run_selftest)
+        out["correct"] = outside_outcome(out, None)["correct"]
     else:
         out["correct"] = verdict["kind"] == "effect" and verdict["effect"] == case.effect   # named, or first of its group
         out["best_candidate_correct"] = case.effect in group
@@ -470,6 +470,6 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
                               for case in cases if case.effect in OUTSIDE_MECHANISMS}
     summary = summarize(results, signatures)
     by_case = {r["case"]: r for r in results}
-    for outcome in summary["outside"]:   # judged against its signature, not only "not blamed on a library effect"
+    for outcome in summary["outside"]:   # each case as the summary judges it, against its signature
         by_case[outcome["case"]]["correct"] = outcome["correct"]
     return {"cases": results, "summary": summary, "seconds": time.perf_counter() - started}
