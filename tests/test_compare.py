@@ -1,11 +1,13 @@
 """compare: a scene against data it made itself has zero error; alignment of monotonic and cyclic curves; the CLI."""
 
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
 from aerowarp.cli import main
+from aerowarp.fit.add_effect import AddEffectOutcome, expected_error_drop
 from aerowarp.fit.compare import Comparison, align_curve, compare, condition_overrides, load_targets, run_scenes
 from aerowarp.fit.residuals import Block
 from aerowarp.fit.selftest import DESIGN, _test_overrides
@@ -120,7 +122,7 @@ def test_table4_surface_areas_and_the_poisson_ratio_are_compared_with_the_simula
     assert -0.5 < simulated["poisson_fig16"] < 0.5
 
 
-def test_add_effect_cli_writes_scene_and_fit_and_never_overwrites(tmp_path):
+def test_add_effect_cli_writes_scene_and_fit_and_never_overwrites(tmp_path, capsys):
     """add-effect writes NEW.toml and NEW.json (strict JSON), and refuses, before simulating anything, when
     either exists already."""
     import tomllib
@@ -137,12 +139,33 @@ def test_add_effect_cli_writes_scene_and_fit_and_never_overwrites(tmp_path):
     assert main(command) == 2 and not out.exists()
     assert out.with_suffix(".json").read_text() == "my own notes\n"
     out.with_suffix(".json").unlink()
-    assert main(command) == 0
+    diagnosis = tmp_path / "diagnosis.json"
+    for text, field in (("not json", None), ('{"candidates": [{"effect": "bond_plasticity"}]}', "candidates")):
+        diagnosis.write_text(text)
+        assert main(command + ["--diagnosis", str(diagnosis)]) == 2
+        assert f"{diagnosis}: {'field ' + repr(field) + ': has no row' if field else 'cannot be read'}" in capsys.readouterr().err
+        assert not out.exists() and not out.with_suffix(".json").exists()
+    diagnosis.write_text(json.dumps({"candidates": [{"effect": "rate_dependent_bonds", "expected_strength": 0.1,
+                                                     "expected_error_before": 0.2, "expected_error_after": 0.05}]}))
+    assert main(command + ["--diagnosis", str(diagnosis)]) == 0
     fit = json.loads(out.with_suffix(".json").read_text())
     assert fit["effect"] == "rate_dependent_bonds" and fit["strength"] >= 0.0 and fit["error_after"] <= fit["error_before"]
+    assert fit["expected_error_drop"] == pytest.approx(0.75)
+    assert 0.1 in [e["strength"] for e in fit["evaluations"]]     # the diagnosis's expected strength is tried
     assert out.read_text().startswith("# Written by 'aerowarp add-effect rate_dependent_bonds'")
     parse_scene(tomllib.loads(out.read_text()), str(out))     # a valid scene
     assert main(command) == 2     # both exist now: refused again
+
+
+def test_add_effect_says_how_much_of_the_expected_drop_it_achieved_and_warns_when_far_short():
+    outcome = AddEffectOutcome("bond_plasticity", "yield_fraction", 0.3, {}, None, None, [], None, expected_error_drop=0.8)
+    assert outcome.shortfall_lines(0.2, 0.06) == ["error change: -80% expected by the diagnosis, -70% achieved"]
+    short = outcome.shortfall_lines(0.2, 0.186)
+    assert short[0].endswith("-7% achieved") and "acts like bond_plasticity without being it" in short[1]
+    assert dataclasses.replace(outcome, expected_error_drop=None).shortfall_lines(0.2, 0.186) == []
+    assert len(dataclasses.replace(outcome, expected_error_drop=-0.01).shortfall_lines(0.2, 0.186)) == 1   # nothing to fall short of
+    assert expected_error_drop({"expected_error_before": 0.2, "expected_error_after": 0.05}) == pytest.approx(0.75)
+    assert expected_error_drop({"expected_error_before": 0.0, "expected_error_after": 0.0}) is None
 
 
 def test_the_noise_level_is_the_error_the_measured_scatter_alone_gives():

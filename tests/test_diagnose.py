@@ -4,14 +4,15 @@ import numpy as np
 import pytest
 
 from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, REFINE_MIN_RELIABILITY, RELIABILITY_TARGET, Candidate,
-                                   bounded_coefficient, drop_p_value, encompassing_first, format_report, fitted_signature_term,
-                                   linear_diagnosis, needs_refinement, orthonormal_basis, project_out, refine_best_candidate,
-                                   signature_alignment, signature_reliability)
+                                   bounded_coefficient, complete_first, drop_p_value, encompassing_first, format_report,
+                                   fitted_signature_term, linear_diagnosis, needs_refinement, orthonormal_basis, project_out,
+                                   refine_best_candidate, signature_alignment, signature_reliability)
 from aerowarp.fit.error_measures import overall_error, regime_errors
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
-from aerowarp.fit.verdict import (ambiguity_groups, decide, drop_difference_sd, encompassing_note, loading_note, missing_designs,
-                                  reach_note, same_effect_leftover, segment_fit, sizing_note, unresolvable_advice)
+from aerowarp.fit.verdict import (ambiguity_groups, complete_note, decide, drop_difference_sd, encompassing_note, loading_note,
+                                  missing_designs, reach_note, same_effect_leftover, segment_fit, sizing_note,
+                                  unresolvable_advice)
 
 X = np.linspace(0.0, 0.8, 120)
 LABELS = np.where(X < 0.04, "elastic", np.where(X < 0.6, "plateau", "densification"))
@@ -157,6 +158,8 @@ def test_a_leftover_names_its_candidate_only_where_its_signature_is_trusted_to_s
     assert noisy[True][1] < REFINE_MIN_RELIABILITY
     assert law["kind"] == "effect" and law["effect"] == "level" and "it leaves a residual in regime plateau (b" in law["text"]
     assert structural["kind"] == "unexplained" and structural["partial_candidate"] == "level"
+    assert "level alone would explain" in structural["text"] and "it changes the structure): diagnose with more --model-seeds" in structural["text"]
+    assert "not together with the rest of the data" not in structural["text"]
     reliable = verdicts(91, 1.0)
     assert reliable[True][1] >= REFINE_MIN_RELIABILITY and reliable[True][0]["kind"] == "effect"
     assert "it leaves a residual" in reliable[True][0]["text"]
@@ -178,7 +181,8 @@ def test_a_significant_candidate_that_explains_what_the_first_does_and_more_is_n
 
     swapped = encompassing_first(rows(), tests(1e-4, 0.7), 0.025)
     assert [row["effect"] for row in swapped] == ["granular", "rolling", "rate"]
-    assert swapped[0]["given"] == {"effect": "rolling", "t": 6.0, "p": 1e-4}
+    assert swapped[0]["given"] == {"effect": "rolling", "t": 6.0, "p": 1e-4} and swapped[0]["encompasses"] == "rolling"
+    assert encompassing_note({"kind": "effect", "effect": "rolling"}, swapped) == ""   # moved back first by another rule
     verdict = {"kind": "effect", "effect": "granular"}
     assert encompassing_note(verdict, swapped) == ("; rolling ranks first alone (t = 7.1) but adds nothing once granular "
                                                    "is fitted (t = -0.5, p = 0.7), while granular stays significant "
@@ -189,6 +193,34 @@ def test_a_significant_candidate_that_explains_what_the_first_does_and_more_is_n
         assert encompassing_note({"kind": "effect", "effect": "rolling"}, kept) == ""
     weak = [dict(row, significant=False) if row["effect"] == "rolling" else row for row in rows()]
     assert encompassing_first(weak, tests(1e-4, 0.7), 0.025)[0]["effect"] == "rolling"
+
+
+def test_a_significant_candidate_that_leaves_no_residual_comes_before_one_that_leaves_one():
+    """Seed 10's densification stiffening: rolling resistance ranks first (t = 5.7) and leaves a densification level at
+    corrected p 1e-9; densification stiffening (t = 5.5) leaves nothing at the guard level, and is named, saying why.
+    Where every significant candidate leaves a residual, or the first leaves none, the order stands."""
+    left = {"regime": "densification", "test": "cyclic_rt_r0", "quantity": "stress_pa", "shape": "level", "t": 7.0,
+            "p_corrected": 1e-9}
+    quiet = dict(left, t=2.0, p_corrected=0.4)
+
+    def rows():
+        return [{"effect": "rolling", "t": 5.7, "significant": True}, {"effect": "rate", "t": 5.6, "significant": False},
+                {"effect": "densify", "t": 5.5, "significant": True}]
+
+    def after(table):
+        return lambda row: table[row["effect"]]
+
+    ranked, segments = complete_first(rows(), after({"rolling": [left], "rate": [], "densify": [quiet]}), 0.01)
+    assert [row["effect"] for row in ranked] == ["densify", "rolling", "rate"] and segments == [quiet]
+    assert ranked[0]["complete_over"] == {"effect": "rolling", "t": 5.7, "segment": left}
+    assert complete_note({"kind": "effect", "effect": "densify"}, ranked) == (
+        "; rolling ranks first (t = 5.7) but leaves a residual in regime densification (cyclic_rt_r0, level, t = 7.0), "
+        "and densify (t = 5.5) leaves none")
+    for table in ({"rolling": [left], "rate": [], "densify": [left]}, {"rolling": [quiet], "rate": [], "densify": []}):
+        kept, segments = complete_first(rows(), after(table), 0.01)
+        assert [row["effect"] for row in kept] == ["rolling", "rate", "densify"] and segments == table["rolling"]
+        assert complete_note({"kind": "effect", "effect": "rolling"}, kept) == ""
+    assert complete_first([dict(row, significant=False) for row in rows()], after({}), 0.01)[1] is None
 
 
 def test_candidates_are_corrected_for_their_number_by_min_p_between_the_raw_p_value_and_bonferroni():
@@ -484,7 +516,8 @@ def test_the_no_effect_verdict_says_which_missing_test_would_show_an_unresolvabl
     assert missing == {"close_dead_ends": ["flexure"], "granular_hardening": []}
     advice = unresolvable_advice(missing)
     assert "close_dead_ends would show in flexure, which this dataset lacks" in advice
-    assert "granular_hardening show in tests it has" in advice
+    assert "granular_hardening shows in tests it has" in advice
+    assert "a, b show in tests it has" in unresolvable_advice({"a": [], "b": []})
     assert unresolvable_advice({}) == "; more model seeds and replicates would be needed"
 
 

@@ -139,6 +139,79 @@ def test_the_right_regimes_are_those_an_outside_mechanism_breaks_and_one_that_br
     outcome = summarize(results, {7: rows, 8: rows, 9: unseen, 10: unseen, 11: rows})["outside"]
     assert [o["correct"] for o in outcome] == [True, False, True, False, False]
     assert [o["detectable"] for o in outcome] == [True, True, False, False, True]
+    assert all(o["loop"] is None for o in outcome)
+
+
+def test_the_loops_next_turn_is_judged_like_the_first_and_adding_anything_for_an_unseen_mechanism_stays_wrong():
+    """A first verdict that blamed a library effect is followed by the diagnosis of the scene with it added: right if
+    that turn reports the mechanism's residual in a regime it breaks; where the design cannot see the mechanism,
+    adding anything was already wrong."""
+    breaks = [{"regime": "plateau", "p_corrected": 1e-9}]
+    unseen = [dict(breaks[0], p_corrected=0.5)]
+    named = {"hidden": SHEAR_WEAK_BONDS, "verdict": "effect", "regime": None}
+    results = [named | {"case": 1, "loop": {"added": "bond_plasticity", "verdict": "unexplained", "regime": "plateau"}},
+               named | {"case": 2, "loop": {"added": "bond_plasticity", "verdict": "none", "regime": None}},
+               named | {"case": 3, "loop": {"added": "bond_plasticity", "verdict": "unexplained", "regime": "elastic"}},
+               named | {"case": 4, "loop": {"added": "bond_plasticity", "verdict": "none", "regime": None}}]
+    outcome = summarize(results, {1: breaks, 2: breaks, 3: breaks, 4: unseen})["outside"]
+    assert [o["correct"] for o in outcome] == [False] * 4
+    assert [o["loop"]["correct"] for o in outcome] == [True, False, False, False]
+    assert outcome[0]["loop"]["added"] == "bond_plasticity"
+
+
+def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_new_scene(tmp_path, monkeypatch):
+    """run_case's next turn of the loop, with the simulations stubbed: the named effect is fitted from the diagnosis's
+    expected strength and expected drop, and the scene add-effect returns is the one diagnosed next, with the same
+    candidates; a library case's first verdict is the end of it."""
+    from aerowarp.fit import add_effect as add_effect_module
+    from aerowarp.fit import compare as compare_module
+    from aerowarp.fit import diagnose as diagnose_module
+    row = {"effect": "bond_plasticity", "t": 9.4, "significant": True, "resolvable": True, "signature_reliability": 1.6,
+           "signature_alignment_t": 3.0, "signature_seeds": 16, "expected_strength": 0.45, "expected_error_before": 0.05,
+           "expected_error_after": 0.04}
+    first = {"verdict": {"kind": "effect", "effect": "bond_plasticity", "text": "missing effect: bond_plasticity"},
+             "candidates": [row]}
+    second = {"verdict": {"kind": "unexplained", "regime": "yield", "text": "unexplained residual in regime yield"},
+              "candidates": []}
+    diagnosed, fitted = [], []
+
+    def fake_diagnose(scene, targets, candidates=None, **options):
+        diagnosed.append((scene, list(candidates)))
+        return first if len(diagnosed) == 1 else second
+
+    class Compared:
+        def error(self, observables=False):
+            return 0.05 if self is before else 0.045
+
+        def noise_level(self):
+            return 0.03
+
+        def systematic_error(self):
+            return 0.04
+
+    before, after = Compared(), Compared()
+
+    def fake_add_effect(scene, name, targets, executor, start=None, model_seeds=1, expected_error_drop=None):
+        fitted.append((name, start, expected_error_drop))
+        return add_effect_module.AddEffectOutcome(name, "yield_fraction", 0.44, {}, before, after, [], "scene with it",
+                                                  expected_error_drop)
+
+    monkeypatch.setattr(selftest, "write_dataset", lambda folder, case, *args, **kwargs: folder / "dataset.toml")
+    monkeypatch.setattr(compare_module, "load_targets", lambda path: [])
+    monkeypatch.setattr(diagnose_module, "diagnose", fake_diagnose)
+    monkeypatch.setattr(add_effect_module, "add_effect", fake_add_effect)
+    case = selftest.Case(3, SHEAR_WEAK_BONDS, 0.44, data_seed=selftest.DATA_SEED_BASE)
+    out = selftest.run_case(case, "the model", None, tmp_path)
+    assert fitted == [("bond_plasticity", 0.45, pytest.approx(0.2))]
+    assert [scene for scene, _ in diagnosed] == ["the model", "scene with it"]
+    assert diagnosed[0][1] == diagnosed[1][1] == selftest.library_effects()
+    assert out["loop"] == {"added": "bond_plasticity", "verdict": "unexplained", "named": None, "regime": "yield",
+                           "verdict_text": "unexplained residual in regime yield"}
+    assert out["expected_error_drop"] == pytest.approx(0.2) and out["error_drop"] == pytest.approx(0.1)
+    diagnosed.clear()
+    library = selftest.run_case(selftest.Case(4, "bond_plasticity", 0.44, data_seed=selftest.DATA_SEED_BASE), "the model",
+                                None, tmp_path)
+    assert "loop" not in library and len(diagnosed) == 1 and library["correct"]
 
 
 def test_a_different_draw_seed_draws_disjoint_specimens_and_too_many_replicates_are_refused(tmp_path):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
 
 from ..errors import InputError
 from .fit_common import add_common_arguments, executor_from_args, load_inputs
@@ -17,6 +19,9 @@ def register(subparsers) -> None:
     parser.add_argument("effect", help="effect name (see docs/effects.md or 'aerowarp diagnose')")
     parser.add_argument("--retune", default="", metavar="PATH,PATH", help="base parameters to re-tune after the fit, e.g. material.kn_n_per_m")
     parser.add_argument("--start", type=float, default=None, help="first guess of the strength (e.g. the diagnosis's expected strength)")
+    parser.add_argument("--diagnosis", type=Path, default=None, metavar="DIAGNOSIS_JSON",
+                        help="the diagnosis.json that named EFFECT: its expected strength is the first guess (unless --start), "
+                             "and the report compares the error drop achieved with the one it expected")
     parser.add_argument("--model-seeds", type=int, default=4, metavar="K",
                         help="the model is the mean over K structure seeds (default 4, as in diagnose: the error before "
                              "and after is then that of the model the diagnosis judged; 1 is 4x faster and noisier)")
@@ -24,7 +29,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..fit.add_effect import add_effect, write_scene
+    from ..fit.add_effect import add_effect, expected_error_drop, write_scene
     from ..jsonable import dumps
     from ..outputs import atomic_file, refuse_overwrite
     if args.out.suffix != ".toml":
@@ -34,10 +39,12 @@ def run(args) -> int:
     refuse_overwrite(args.out, args.overwrite, "new scene")
     refuse_overwrite(args.out.with_suffix(".json"), args.overwrite, "fit report")
     scene, targets = load_inputs(args)
+    row = diagnosis_row(args.diagnosis, args.effect) if args.diagnosis else None
+    start = args.start if args.start is not None or row is None else row["expected_strength"]
     retune = [p.strip() for p in args.retune.split(",") if p.strip()]
     with executor_from_args(args) as executor:
-        outcome = add_effect(scene, args.effect, targets, executor, retune=retune, start=args.start,
-                             model_seeds=args.model_seeds)
+        outcome = add_effect(scene, args.effect, targets, executor, retune=retune, start=start,
+                             model_seeds=args.model_seeds, expected_error_drop=expected_error_drop(row) if row else None)
     before, after = outcome.before.error(), outcome.after.error()
     header = (f"# Written by 'aerowarp add-effect {args.effect}' against {args.data}\n"
               f"# {outcome.strength_parameter} = {outcome.strength:.6g}; error {'fell' if after <= before else 'rose'} "
@@ -48,3 +55,20 @@ def run(args) -> int:
     print(outcome.text())
     print(f"wrote {args.out}")
     return 0
+
+
+def diagnosis_row(path: Path, effect: str) -> dict:
+    """The candidate row of ``effect`` in the diagnosis report at ``path`` (an InputError naming the file otherwise)."""
+    try:
+        report = json.loads(path.read_text())
+    except (OSError, ValueError) as error:
+        raise InputError(str(path), None, f"cannot be read as a diagnosis report ({error})",
+                         "give the diagnosis.json written by 'aerowarp diagnose'") from None
+    rows = report.get("candidates") if isinstance(report, dict) else None
+    if not isinstance(rows, list):
+        raise InputError(str(path), "candidates", "is missing", "give the diagnosis.json written by 'aerowarp diagnose'")
+    row = next((r for r in rows if isinstance(r, dict) and r.get("effect") == effect), None)
+    if row is None or "expected_strength" not in row:
+        raise InputError(str(path), "candidates", f"has no row for {effect}",
+                         f"diagnose with {effect} among the candidates, or leave out --diagnosis")
+    return row

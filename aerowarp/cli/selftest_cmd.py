@@ -61,6 +61,8 @@ def run(args) -> int:
               f"named={r['named'] or '-':<26} {'OK ' if r['correct'] else 'BAD'} drop={_or_nan(r.get('error_drop')):.2f} "
               f"beyond-noise drop={_or_nan(r.get('systematic_error_drop')):.2f} "
               f"top={r['top_candidates'][:2]}")
+        if r.get("loop"):
+            print(f"        then, with {r['loop']['added']} added: {r['loop']['verdict_text']}")
     print(json.dumps(out["summary"], indent=2))
     print(f"{out['seconds']:.0f} s", file=sys.stderr)
     if args.json:

@@ -5,7 +5,10 @@ over the effect's bounds: a coarse scan of multiples of the probe strength (0.25
 parabolic refinement around the best point (each evaluation simulates every test, on the model's
 structure seed). With ``retune``, one Gauss-Newton step on the named base parameters follows (their
 sensitivities by finite differences), kept only if it lowers chi^2. The error before and after is
-reported per test and per regime, and the new scene is written as TOML.
+reported per test and per regime, and the new scene is written as TOML. Given the drop the diagnosis expected
+(its candidate row's ``expected_error_before`` -> ``expected_error_after``), the report says how much of it the fit
+achieved: an effect that removes far less than expected may stand in for a mechanism outside the library that acts
+like it, and the next diagnosis of the new scene says what is left.
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ from .error_measures import ERROR_TABLES
 from .residuals import Whitener
 
 SCAN_MULTIPLES = (0.25, 0.5, 1.0, 2.0, 4.0)
+SHORTFALL_FRACTION = 0.5
+"""Fraction [1] of the diagnosis's expected error drop below which the report warns that the fit fell short."""
 
 
 @dataclasses.dataclass
@@ -36,6 +41,8 @@ class AddEffectOutcome:
     after: Comparison
     evaluations: list
     scene: object
+    expected_error_drop: float | None = None
+    """The fraction [1] of the error the diagnosis expected the effect to remove (None: not given)."""
 
     def summary(self) -> dict:
         """JSON-ready errors before/after by test, regime, feature and observable."""
@@ -47,7 +54,7 @@ class AddEffectOutcome:
                 "systematic_error_before": self.before.systematic_error(), "systematic_error_after": self.after.systematic_error(),
                 **{f"by_{key[:-1]}": {k: {"before": before[key][k]["relative_rms"], "after": after[key].get(k, {}).get("relative_rms")}
                                       for k in before[key]} for _, key in ERROR_TABLES},   # by_test, by_regime, ...
-                "evaluations": self.evaluations}
+                "expected_error_drop": self.expected_error_drop, "evaluations": self.evaluations}
 
     def text(self) -> str:
         """The lines printed by ``aerowarp add-effect``."""
@@ -65,11 +72,31 @@ class AddEffectOutcome:
         lines.append(f"beyond the noise: {s['systematic_error_before']:.3f} before, {s['systematic_error_after']:.3f} after"
                      + (f" ({1.0 - s['systematic_error_after'] / s['systematic_error_before']:.0%} of it removed)"
                         if s["systematic_error_before"] > 0 else " (the model was within the noise)"))
+        lines += self.shortfall_lines(s["error_before"], s["error_after"])
         if s["by_observable"]:
             verb = "fell" if s["error_all_after"] <= s["error_all_before"] else "rose"
             lines.append(f"error {verb} from {s['error_all_before']:.3f} to {s['error_all_after']:.3f} "
                          f"(mean relative RMS over tests and observables; noise level {s['noise_level_all']:.3f})")
         return "\n".join(lines)
+
+    def shortfall_lines(self, before: float, after: float) -> list[str]:
+        """The achieved error drop against the diagnosis's expected one, and a warning where it falls far short."""
+        expected = self.expected_error_drop
+        if expected is None or not before > 0:
+            return []
+        achieved = 1.0 - after / before
+        lines = [f"error change: {-expected:+.0%} expected by the diagnosis, {-achieved:+.0%} achieved"]
+        if expected > 0 and achieved < SHORTFALL_FRACTION * expected:
+            lines.append(f"  less than {SHORTFALL_FRACTION:.0%} of what was expected: the data may hold a mechanism that "
+                         f"acts like {self.effect} without being it; run 'aerowarp diagnose' on the new scene to see what "
+                         "it leaves")
+        return lines
+
+
+def expected_error_drop(row: dict) -> float | None:
+    """The fraction [1] of the error a diagnosis candidate ``row`` expects to remove: 1 - expected after / before."""
+    before, after = row.get("expected_error_before"), row.get("expected_error_after")
+    return 1.0 - after / before if before and after is not None else None
 
 
 def chi2(comparison: Comparison) -> float:
@@ -88,11 +115,13 @@ def _parabola_vertex(xs, ys) -> float | None:
 
 
 def add_effect(scene, effect_name: str, targets, executor=None, retune: Sequence[str] = (), start: float | None = None,
-               model_seeds: int = 1) -> AddEffectOutcome:
+               model_seeds: int = 1, expected_error_drop: float | None = None) -> AddEffectOutcome:
     """Fit ``effect_name``'s strength (and re-tune ``retune`` base parameters) to ``targets``; see the module docstring.
 
     ``start``: a first guess of the strength (e.g. the diagnosis's expected strength), scanned first;
-    ``model_seeds`` [1]: the model is the mean over this many structure seeds (as in the diagnosis).
+    ``model_seeds`` [1]: the model is the mean over this many structure seeds (as in the diagnosis);
+    ``expected_error_drop`` [1]: the fraction of the error the diagnosis expected the effect to remove, reported against
+    the achieved one (:meth:`AddEffectOutcome.shortfall_lines`).
     """
     from ..effects.base import get_effect
     effect = get_effect(effect_name, "add-effect")
@@ -138,7 +167,8 @@ def add_effect(scene, effect_name: str, targets, executor=None, retune: Sequence
         base_changes, after, after_chi2 = _retune(scene, targets, executor, {key: strength}, after, after_chi2, retune, evaluations,
                                                    model_seeds)
     new_scene = scene.with_overrides({key: strength} | base_changes) if strength != effect.null else scene.with_overrides(base_changes)
-    return AddEffectOutcome(effect.name, effect.strength, strength, base_changes, before, after, evaluations, new_scene)
+    return AddEffectOutcome(effect.name, effect.strength, strength, base_changes, before, after, evaluations, new_scene,
+                            expected_error_drop)
 
 
 def _retune(scene, targets, executor, fixed: dict, current: Comparison, current_chi2: float, names: Sequence[str], evaluations,
@@ -173,4 +203,4 @@ def write_scene(path, scene, header: str = "", overwrite: bool = False) -> None:
         tmp.write_text(header + tomli_w.dumps(dict(scene.raw)))
 
 
-__all__ = ["AddEffectOutcome", "add_effect", "chi2", "write_scene"]
+__all__ = ["AddEffectOutcome", "add_effect", "chi2", "expected_error_drop", "write_scene"]

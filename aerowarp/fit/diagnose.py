@@ -50,8 +50,9 @@ Method (linear, with common random numbers):
 6. residual segments: in each (test, regime) segment the level and the Legendre slope, curvature and
    cubic of what the fit leaves (fixed directions, the fitted columns projected out) are t-tested the
    same way, Bonferroni over all segments;
-7. verdict: the best candidate when it is significant and no segment stays significant after it is
-   added (those segments' noise counts the candidate's own signature noise times its fitted coefficient,
+7. verdict: the best candidate (the first-ranked, or where that one leaves a significant segment the next
+   significant one that leaves none, :func:`complete_first`) when it is significant and no segment stays
+   significant after it is added (those segments' noise counts the candidate's own signature noise times its fitted coefficient,
    :func:`fitted_signature_term`: what fitting a noisy signature leaves of a real effect); "unexplained
    residual in regime X" (or "in feature X") when a segment (X its regime) stays significant after the best candidate, or is
    significant after the base re-tune while no candidate is; else "no significant
@@ -68,8 +69,9 @@ Method (linear, with common random numbers):
    in that segment, and names it (:func:`~aerowarp.fit.verdict.same_effect_leftover`; an unexplained verdict counts
    against the false-positive rate as much as a named one) where the candidate's signature is trusted to size it
    (:func:`signature_trusted`, as in step 8: a structural candidate's partly seed-noise signature is not; lubricated
-   platens, outside the library, were so blamed on pruning dead ends). The family-wise false-positive rate is at most
-   ``alpha + guard_alpha`` (candidates, then segments);
+   platens, outside the library, were so blamed on pruning dead ends); where it is not, the verdict names the
+   candidate, why its signature is not trusted, and the fix (:func:`untrusted_leftover_note`). The family-wise
+   false-positive rate is at most ``alpha + guard_alpha`` (candidates, then segments);
 8. refinement: a verdict that leaves a residual after its best candidate (unexplained, or named with a leftover)
    whose best candidate was fitted more than ``REFINE_TOLERANCE``
    away from where its signature was measured (the probe at first) is not trusted yet: if that signature is
@@ -93,8 +95,8 @@ from scipy import stats
 from .error_measures import ERROR_TABLES, overall_error, regime_errors
 from .multiplicity import min_p_adjusted
 from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite
-from .verdict import (FIRST_ORDER_FLOOR, ambiguity_groups, decide, encompassing_note, loading_note, reach_note,
-                      same_effect_leftover, segment_fit, sizing_note)
+from .verdict import (FIRST_ORDER_FLOOR, ambiguity_groups, complete_note, decide, encompassing_note, loading_note,
+                      reach_note, same_effect_leftover, segment_fit, sizing_note)
 
 DEFAULT_ALPHA = 0.025
 """Family-wise level [1] at which a library candidate is named (min-P over the candidates, step 4)."""
@@ -149,8 +151,9 @@ def encompassing_first(rows: list[dict], given, alpha: float) -> list[dict]:
     """Step 4's ranking: ``rows`` with their first candidate A, if significant, replaced by another significant one
     B that explains what A does and more: ``given(b, a)`` (the t-test of b once a is fitted) is significant at
     ``alpha`` for B given A and not for A given B. Both rows then carry the test under "given" ({"effect", "t",
-    "p"}). Ranked alone, a candidate whose signature overlaps the hidden effect's and reaches further (rolling
-    resistance beside granular hardening) can come first; fitted after the hidden one, it adds nothing."""
+    "p"}), and B's names A under "encompasses". Ranked alone, a candidate whose signature overlaps the hidden
+    effect's and reaches further (rolling resistance beside granular hardening) can come first; fitted after the
+    hidden one, it adds nothing."""
     if not rows or not rows[0]["significant"]:
         return rows
     lead = rows[0]
@@ -161,8 +164,30 @@ def encompassing_first(rows: list[dict], given, alpha: float) -> list[dict]:
         if other_given_lead["p"] < alpha <= lead_given_other["p"]:
             lead["given"] = {"effect": other["effect"], "t": lead_given_other["t"], "p": lead_given_other["p"]}
             other["given"] = {"effect": lead["effect"], "t": other_given_lead["t"], "p": other_given_lead["p"]}
+            other["encompasses"] = lead["effect"]
             return [other] + [row for row in rows if row is not other]
     return rows
+
+
+def complete_first(rows: list[dict], segments_after_of, guard_alpha: float) -> tuple[list[dict], list[dict] | None]:
+    """Step 7's choice among the significant candidates: where the first, A, leaves a significant residual segment
+    (``segments_after_of(row)``: step 6 once the base and that row are fitted; corrected p < ``guard_alpha``) and another
+    significant one, B (in rank order), leaves none, B comes first: one effect that explains all of the data before one
+    that leaves a residual. B's row then carries A and the segment A left under "complete_over". Returns (rows, the
+    segments after the first; None where no candidate is significant)."""
+    if not rows or not rows[0]["significant"]:
+        return rows, None
+    first = segments_after_of(rows[0])
+    if not first or first[0]["p_corrected"] >= guard_alpha:
+        return rows, first
+    for other in rows[1:]:
+        if not other["significant"]:
+            continue
+        segments = segments_after_of(other)
+        if not segments or segments[0]["p_corrected"] >= guard_alpha:
+            other["complete_over"] = {"effect": rows[0]["effect"], "t": rows[0]["t"], "segment": first[0]}
+            return [other] + [row for row in rows if row is not other], segments
+    return rows, first
 
 
 def leftover_candidate(verdict: dict, rows: Sequence[dict]) -> dict | None:
@@ -175,6 +200,20 @@ def leftover_candidate(verdict: dict, rows: Sequence[dict]) -> dict | None:
     if top is not None and top["resolvable"] and abs(top["coefficient"]) >= FIRST_ORDER_FLOOR and top["chi2_drop"] > 0:
         return top
     return None
+
+
+def untrusted_leftover_note(verdict: dict, fits: dict[str, dict[str, float]], row: dict) -> str:
+    """What an "unexplained residual" verdict says where the leftover rule (step 7) would have named the candidate
+    ``row`` but its signature is not trusted to size it (:func:`signature_trusted`): the candidate, why, and the fix
+    (more model seeds: the signatures are measured on as many); "" where the rule would not have named it."""
+    named = same_effect_leftover(verdict, fits, row)
+    if named is verdict:
+        return ""
+    why = "it changes the structure" if row["structural"] else "the residual does not follow it beyond its seed noise"
+    return (f"; {row['effect']} alone would explain {named['leftover_explained_fraction']:.0%} of it at "
+            f"{named['leftover_coefficient']:.2g} probe strengths, but its signature is too noisy to size it there "
+            f"(reliability {row['signature_reliability']:.2g}, below {REFINE_MIN_RELIABILITY:g}, and {why}): diagnose "
+            "with more --model-seeds to measure it on more seeds")
 
 
 def needs_refinement(row: dict, measured_at: float) -> bool:
@@ -493,17 +532,19 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         basis_after, noise_after = after(fitted)
         return noise_after.t_test(project_out(basis_after, row["_s"]), z, row["_sided"])
 
+    def segments_after_of(row) -> list[dict]:
+        """The residual segments once the base and ``row`` are fitted (step 6)."""
+        basis_after, noise_after = after(row)
+        return residual_segments(blocks, whiten, basis_after, z, noise_after)
+
     rows = encompassing_first(rows, given, alpha)
+    rows, segments_after = complete_first(rows, segments_after_of, guard_alpha)
     groups = ambiguity_groups(rows, ambiguity_chi2, designs_present)
-    segments_after = None
-    if rows and rows[0]["significant"]:
-        basis_after, noise_after = after(rows[0])
-        segments_after = residual_segments(blocks, whiten, basis_after, z, noise_after)
     for row in rows:
         for scratch in ("_ps", "_s", "_sided"):
             row.pop(scratch)
     verdict = decide(rows, groups, segments_base, segments_after, guard_alpha, designs_present)
-    verdict["text"] += sizing_note(verdict, rows) + encompassing_note(verdict, rows)
+    verdict["text"] += sizing_note(verdict, rows) + encompassing_note(verdict, rows) + complete_note(verdict, rows)
     if verdict["kind"] == "unexplained":
         retuned = _stack(residual) - _column_matrix(base_columns, base_names, n_points) @ delta_base
         fits = segment_fits(verdict, blocks, _split(retuned, blocks), candidates)
@@ -511,7 +552,8 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         candidate = leftover_candidate(verdict, rows)
         if candidate is not None and signature_trusted(candidate):
             verdict = same_effect_leftover(verdict, fits, candidate)
-        verdict["text"] += reach_note(verdict, fits)
+        note = "" if candidate is None or signature_trusted(candidate) else untrusted_leftover_note(verdict, fits, candidate)
+        verdict["text"] += note or reach_note(verdict, fits)
     return {
         "points": n_points, "base_parameters": base_names, "base_rank": rank,
         "chi2": total_chi2, "chi2_after_base_retune": after_base, "dof_after_base_retune": dof,

@@ -12,7 +12,9 @@ library (:data:`OUTSIDE_MECHANISMS`: softer ball shear stiffness, shear-weak bon
 registered only to make data, and more uniform particles) check that a mechanism no candidate has is reported
 as an unexplained residual, in a regime where its own noise-free signature (after projecting out the base
 parameters) is significant under the design's noise; one whose signature is significant nowhere cannot be
-seen by the design, and is judged like a null case (:func:`outside_outcome`).
+seen by the design, and is judged like a null case (:func:`outside_outcome`). Where an outside mechanism's first
+verdict blames a library effect, that effect is added and the new scene diagnosed again, the user's next turn of the
+loop, judged apart.
 
 Because the model's simulations (base, sensitivities, signatures) do not depend on the data, they are
 computed once and shared by every case through the run cache.
@@ -306,7 +308,7 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
 def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
              replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None) -> dict:
     """Make the case's data, diagnose, and add the named effect; the outcome as a dict."""
-    from .add_effect import add_effect
+    from .add_effect import add_effect, expected_error_drop
     from .compare import load_targets
     from .diagnose import diagnose
     started = time.perf_counter()
@@ -336,8 +338,9 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
         out["best_candidate_correct"] = case.effect in group
     if add and verdict["kind"] == "effect":
         named = verdict["effect"]
-        start = next(c["expected_strength"] for c in report["candidates"] if c["effect"] == named)
-        outcome = add_effect(scene, named, targets, executor, start=start, model_seeds=model_seeds)
+        row = next(c for c in report["candidates"] if c["effect"] == named)
+        outcome = add_effect(scene, named, targets, executor, start=row["expected_strength"], model_seeds=model_seeds,
+                             expected_error_drop=expected_error_drop(row))
         out["error_before"], out["error_after"] = outcome.before.error(), outcome.after.error()
         out["error_drop"] = 1.0 - out["error_after"] / out["error_before"] if out["error_before"] > 0 else 0.0
         before_all, after_all = outcome.before.error(observables=True), outcome.after.error(observables=True)
@@ -347,6 +350,12 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
         out["systematic_error_drop"] = (1.0 - out["systematic_error_after"] / out["systematic_error_before"]
                                         if out["systematic_error_before"] > 0 else None)
         out["fitted_strength"] = outcome.strength
+        out["expected_error_drop"] = outcome.expected_error_drop
+        if case.effect in OUTSIDE_MECHANISMS:   # the user's next turn of the loop: diagnose the scene with the effect added
+            second = diagnose(outcome.scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds,
+                              extra_signature_seeds=extra_signature_seeds)["verdict"]
+            out["loop"] = {"added": named, "verdict": second["kind"], "named": second.get("effect"),
+                           "regime": second.get("regime"), "verdict_text": second["text"]}
     out["seconds"] = time.perf_counter() - started
     return out
 
@@ -404,15 +413,26 @@ def outside_outcome(result: dict, signature: list[dict] | None) -> dict:
     """How the diagnosis did on an outside mechanism's case ``result`` (``signature``: :func:`outside_signature`, None
     where not measured). Right: "unexplained residual" in a regime the mechanism breaks. Where its noise-free
     signature breaks no regime, the design cannot see it, the data are as good as a null case's, and right is what it
-    is for a null case: "no significant missing effect". Where the signature was not measured, any unexplained residual."""
+    is for a null case: "no significant missing effect". Where the signature was not measured, any unexplained residual.
+
+    Where the first verdict named a library effect, the case also holds the loop's next turn (``result["loop"]``: the
+    diagnosis of the scene with that effect added), judged the same way under "loop": whether the user who adds the
+    named effect is then told that something beyond it is missing, and where. For a mechanism the design cannot see,
+    adding anything was already wrong, so its loop is right only if its first verdict was."""
     right = None if signature is None else right_regimes(signature)
     detectable = right != []
-    if detectable:
-        correct = result["verdict"] == "unexplained" and (right is None or result["regime"] in right)
-    else:
-        correct = result["verdict"] == "none"
+
+    def judged(verdict: str, regime: str | None) -> bool:
+        if detectable:
+            return verdict == "unexplained" and (right is None or regime in right)
+        return verdict == "none"
+
+    correct = judged(result["verdict"], result["regime"])
+    loop = result.get("loop")
     return {"case": result["case"], "mechanism": result["hidden"], "verdict": result["verdict"], "regime": result["regime"],
-            "detectable": detectable, "right_regimes": right, "signature": signature, "correct": correct}
+            "detectable": detectable, "right_regimes": right, "signature": signature, "correct": correct,
+            "loop": None if loop is None else {"added": loop["added"], "verdict": loop["verdict"], "regime": loop["regime"],
+                                                "correct": judged(loop["verdict"], loop["regime"]) if detectable else correct}}
 
 
 def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = None) -> dict:

@@ -122,7 +122,8 @@ def unresolvable_advice(missing: dict[str, list[str]]) -> str:
              for name, designs in missing.items() if designs]
     covered = [name for name, designs in missing.items() if not designs]
     if covered:
-        parts.append(f"{', '.join(covered)} show in tests it has: more model seeds and replicates, or a model whose "
+        verb = "shows" if len(covered) == 1 else "show"
+        parts.append(f"{', '.join(covered)} {verb} in tests it has: more model seeds and replicates, or a model whose "
                      "stress they move, would be needed")
     return "; " + "; ".join(parts or ["more model seeds and replicates would be needed"])
 
@@ -157,12 +158,24 @@ def encompassing_note(verdict: dict, rows: Sequence[dict]) -> str:
     "" otherwise."""
     name = verdict.get("effect") or verdict.get("partial_candidate")
     row = next((r for r in rows if r["effect"] == name), None)
-    if row is None or "given" not in row:
+    if row is None or "encompasses" not in row:
         return ""
-    other = next(r for r in rows if r["effect"] == row["given"]["effect"])
+    other = next(r for r in rows if r["effect"] == row["encompasses"])
     return (f"; {other['effect']} ranks first alone (t = {other['t']:.1f}) but adds nothing once {name} is fitted "
             f"(t = {other['given']['t']:.1f}, p = {other['given']['p']:.2g}), while {name} stays significant after it "
             f"(t = {row['given']['t']:.1f}, p = {row['given']['p']:.2g})")
+
+
+def complete_note(verdict: dict, rows: Sequence[dict]) -> str:
+    """What to add to a verdict whose named candidate was moved first because, unlike the candidate ranked first, it
+    leaves no significant residual segment (``complete_over`` on its row, aerowarp.fit.diagnose.complete_first);
+    "" otherwise."""
+    row = next((r for r in rows if r["effect"] == verdict.get("effect")), None)
+    if row is None or "complete_over" not in row:
+        return ""
+    over = row["complete_over"]
+    return (f"; {over['effect']} ranks first (t = {over['t']:.1f}) but leaves a residual in {_where(over['segment'])}, "
+            f"and {row['effect']} (t = {row['t']:.1f}) leaves none")
 
 
 def segment_fit(residual: np.ndarray, signature: np.ndarray, bounds: tuple[float, float],
