@@ -549,10 +549,11 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         retuned = _stack(residual) - _column_matrix(base_columns, base_names, n_points) @ delta_base
         fits = segment_fits(verdict, blocks, _split(retuned, blocks), candidates)
         verdict["candidates_on_segment"] = fits
-        candidate = leftover_candidate(verdict, rows)
+        candidate, note = leftover_candidate(verdict, rows), ""
         if candidate is not None and signature_trusted(candidate):
             verdict = same_effect_leftover(verdict, fits, candidate)
-        note = "" if candidate is None or signature_trusted(candidate) else untrusted_leftover_note(verdict, fits, candidate)
+        elif candidate is not None:
+            note = untrusted_leftover_note(verdict, fits, candidate)
         verdict["text"] += note or reach_note(verdict, fits)
     return {
         "points": n_points, "base_parameters": base_names, "base_rank": rank,
