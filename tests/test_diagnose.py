@@ -80,6 +80,8 @@ def test_near_collinear_candidates_form_an_ambiguity_group_with_a_separating_tes
     group = report["ambiguity_groups"][0]
     assert set(group["effects"]) == {"densify", "densify_too"}
     assert "densification" in group["separations"][0]["separating_tests"][0] or "surface_area" in group["separations"][0]["separating_tests"][0]
+    report["scene"] = "model.toml"
+    assert "aerowarp plan-test model.toml --diagnosis diagnosis.json" in format_report(report)   # to simulate it first
 
 
 def test_a_residual_no_candidate_explains_is_reported_unexplained_in_its_regime():

@@ -250,3 +250,33 @@ def test_the_synthetic_data_measure_the_as_made_surface_area_which_only_a_struct
     with pytest.raises(InputError, match="observables"):
         selftest.write_dataset(tmp_path / "bad", make_cases(0, 1, 0)[0], scene, None, observed=("bet_area",))
     assert not (tmp_path / "bad").exists()
+
+
+def test_the_flexure_design_adds_a_bending_test_of_stress_alone(tmp_path):
+    """``--flexure`` adds three-point bending of a beam cut from the model's cell: a flexure test whose curve is the
+    stress (the observables are compression columns), compared on a beam again."""
+    from aerowarp.fit.compare import condition_overrides, load_targets
+    scene = model_scene(model_table(particles=150))
+    design = (selftest.DESIGN[1], selftest.FLEXURE_TEST)
+    dataset = selftest.write_dataset(tmp_path, make_cases(0, 1, 0)[0], scene, None, replicates=2, design=design)
+    compression, flexure = load_targets(dataset)
+    assert flexure.kind == "flexure" and [b.quantity for b in flexure.blocks] == ["stress_pa"]
+    assert "lateral_strain" in [b.quantity for b in compression.blocks]
+    assert flexure.max_strain == pytest.approx(selftest.FLEXURE_TEST["path"][-1], rel=0.01)
+    beam = scene.with_overrides(condition_overrides(scene, flexure))
+    assert beam.get("protocol").kind == "flexure" and beam.structure.particles > scene.structure.particles
+
+
+def test_the_selftest_cli_passes_the_design_and_verdicts_only(monkeypatch, capsys):
+    seen = {}
+
+    def fake_selftest(*args, **kwargs):
+        seen.update(kwargs)
+        return {"cases": [], "summary": {}, "seconds": 0.0}
+
+    monkeypatch.setattr(selftest, "run_selftest", fake_selftest)
+    from aerowarp.cli import main
+    assert main(["selftest-diagnosis", "--flexure", "--verdicts-only"]) == 0
+    assert seen["flexure"] is True and seen["add"] is False
+    assert main(["selftest-diagnosis"]) == 0
+    assert seen["flexure"] is False and seen["add"] is True

@@ -24,13 +24,26 @@ def _maker():
     return module
 
 
+DRIFT = 0.01
+"""Largest difference [1 of a column's scale] between the shipped curves and those written now: half the data's 2 %
+noise. Another numpy or warp release rounds a sum differently in its last bit, and the DEM's chaos grows that over a
+run (0.4 % of a column's scale at most, numpy 2.4 and warp 1.20 against the releases that wrote the files); the same
+seed on the same installation gives the same bits."""
+
+
 @pytest.mark.slow
 def test_shipped_mystery_dataset_is_what_its_generator_writes(tmp_path):
+    import numpy as np
     _maker().write(tmp_path, workers=2)
     shipped = sorted(p.name for p in FOLDER.glob("*.csv"))
     assert shipped == sorted(p.name for p in tmp_path.glob("*.csv")) and len(shipped) == 30
-    for name in shipped + ["dataset.toml"]:
-        assert (tmp_path / name).read_text() == (FOLDER / name).read_text(), name
+    assert (tmp_path / "dataset.toml").read_text() == DATA.read_text()
+    for name in shipped:
+        assert (tmp_path / name).read_text().splitlines()[0] == (FOLDER / name).read_text().splitlines()[0], name
+        made, kept = (np.loadtxt(folder / name, delimiter=",", skiprows=1) for folder in (tmp_path, FOLDER))
+        assert made.shape == kept.shape, name
+        scale = np.max(np.abs(kept), axis=0)
+        assert np.all(np.abs(made - kept) <= DRIFT * scale), name
 
 
 @pytest.mark.slow

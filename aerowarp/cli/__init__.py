@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "compare_cmd",
     "diagnose_cmd",
     "add_effect_cmd",
+    "plan_test_cmd",
     "selftest_cmd",
 )
 

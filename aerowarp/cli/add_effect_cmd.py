@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from ..errors import InputError
-from .fit_common import add_common_arguments, executor_from_args, load_inputs
+from .fit_common import add_common_arguments, executor_from_args, load_inputs, read_diagnosis
 
 
 def register(subparsers) -> None:
@@ -59,12 +58,8 @@ def run(args) -> int:
 
 def diagnosis_row(path: Path, effect: str) -> dict:
     """The candidate row of ``effect`` in the diagnosis report at ``path`` (an InputError naming the file otherwise)."""
-    try:
-        report = json.loads(path.read_text())
-    except (OSError, ValueError) as error:
-        raise InputError(str(path), None, f"cannot be read as a diagnosis report ({error})",
-                         "give the diagnosis.json written by 'aerowarp diagnose'") from None
-    rows = report.get("candidates") if isinstance(report, dict) else None
+    report = read_diagnosis(path)
+    rows = report.get("candidates")
     if not isinstance(rows, list):
         raise InputError(str(path), "candidates", "is missing", "give the diagnosis.json written by 'aerowarp diagnose'")
     row = next((r for r in rows if isinstance(r, dict) and r.get("effect") == effect), None)

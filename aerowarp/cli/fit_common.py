@@ -41,4 +41,18 @@ def load_inputs(args: argparse.Namespace):
     return scene, targets
 
 
-__all__ = ["add_common_arguments", "executor_from_args", "load_inputs"]
+def read_diagnosis(path: Path) -> dict:
+    """The diagnosis report at ``path`` (an InputError naming the file where it is not one)."""
+    import json
+    from ..errors import InputError
+    try:
+        report = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as error:
+        raise InputError(str(path), None, f"cannot be read as a diagnosis report ({error})",
+                         "give the diagnosis.json written by 'aerowarp diagnose'") from None
+    if not isinstance(report, dict):
+        raise InputError(str(path), None, "is no diagnosis report", "give the diagnosis.json written by 'aerowarp diagnose'")
+    return report
+
+
+__all__ = ["add_common_arguments", "executor_from_args", "load_inputs", "read_diagnosis"]

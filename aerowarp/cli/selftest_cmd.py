@@ -39,6 +39,10 @@ def register(subparsers) -> None:
     parser.add_argument("--observables", default=DEFAULT_OBSERVED, metavar="NAME,NAME",
                         help="what the synthetic data measure beside the stress: curve columns, and the as-made specimens' BET "
                              "surface area ('' for stress only)")
+    parser.add_argument("--flexure", action="store_true",
+                        help="the synthetic data also bend a beam (three-point bending to past its peak load)")
+    parser.add_argument("--verdicts-only", action="store_true",
+                        help="diagnose each case but add no effect (faster; no error drops)")
     parser.add_argument("--cache", type=Path, default=None, help="run-cache folder kept between invocations")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--workers", type=int, default=None)
@@ -53,7 +57,7 @@ def run(args) -> int:
     effects = [e.strip() for e in args.effects.split(",")] if args.effects else None
     out = run_selftest(args.per_effect, args.null, args.outside, args.seed, effects, args.workers, args.executor,
                        cache_folder=args.cache, model_seeds=args.model_seeds, replicates=args.replicates,
-                       extra_signature_seeds=args.extra_signature_seeds,
+                       extra_signature_seeds=args.extra_signature_seeds, flexure=args.flexure, add=not args.verdicts_only,
                        scene_raw=model_table(args.particles, args.speed, args.mass_scaling, raw),
                        observed=tuple(o.strip() for o in args.observables.split(",") if o.strip()))
     for r in out["cases"]:

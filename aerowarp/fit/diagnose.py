@@ -936,11 +936,14 @@ def format_report(report: dict) -> str:
     lines.append(f"  R: |signature|^2 over its own seed noise (~1: seed noise only); t_align: the residual's projection on the "
                  "signature over what the signature's seed noise gives (Student t); unres.: R < "
                  f"{MIN_SIGNATURE_RELIABILITY:g} and t_align not significant, this data cannot resolve the effect")
-    for group in report["ambiguity_groups"]:
-        if len(group["effects"]) > 1:
-            lines.append(f"  ambiguity group: {', '.join(group['effects'])}")
-            for sep in group["separations"]:
-                lines.append(f"    to tell {sep['effects'][0]} from {sep['effects'][1]}: {sep['separating_tests'][0]}")
+    groups = [g for g in report["ambiguity_groups"] if len(g["effects"]) > 1]
+    for group in groups:
+        lines.append(f"  ambiguity group: {', '.join(group['effects'])}")
+        for sep in group["separations"]:
+            lines.append(f"    to tell {sep['effects'][0]} from {sep['effects'][1]}: {sep['separating_tests'][0]}")
+    if groups:
+        lines.append(f"    (declared by the effects; to simulate which test would separate them: "
+                     f"aerowarp plan-test {report.get('scene', 'SCENE')} --diagnosis diagnosis.json --out plan)")
     if report.get("already_in_scene"):
         lines.append(f"  already in the scene (not candidates): {', '.join(report['already_in_scene'])}")
     for step in report.get("refinements", []):

@@ -56,6 +56,11 @@ DESIGN = (
     {"id": "cryo", "kind": "compression", "strain_rate_per_s": 0.0035, "temperature_c": -196.0, "path": (0.3,)},
 )
 """The three measured tests of every synthetic dataset."""
+FLEXURE_TEST = {"id": "flexure", "kind": "flexure", "strain_rate_per_s": 0.0035, "temperature_c": 21.0, "path": (0.15,)}
+"""A three-point bending test to past its peak load (Table 5's span over thickness), added to :data:`DESIGN` by
+``--flexure``: on the load-bearing model ``aerowarp plan-test`` ranks it first to show closing dead ends, the
+benchmark's weakest effect (t = 4.5 against 3.1 for a compression to 30 %, README "The loop", step 4). Its curve
+is the stress alone (the observables are compression columns)."""
 
 STRENGTH_RANGE = (0.7, 2.0)
 """A hidden effect's strength is null + u (probe - null), u log-uniform in this range (clipped to bounds),
@@ -215,9 +220,13 @@ def model_table(particles: int | None = None, speed_m_s: float | None = None, ma
     return raw
 
 
-def _test_overrides(test: dict) -> dict:
+def _test_overrides(test: dict, scene=None) -> dict:
+    """The dotted overrides [SI] of a design test; a flexure test cuts its beam from ``scene``'s cell."""
     out = {"protocol.strain_rate_per_s": test["strain_rate_per_s"], "protocol.temperature_c": test["temperature_c"]}
-    if test["kind"] == "cyclic_compression":
+    if test["kind"] == "flexure":
+        from .compare import flexure_overrides
+        out |= flexure_overrides(scene) | {"protocol.target_strain": test["path"][-1]}
+    elif test["kind"] == "cyclic_compression":
         out |= {"protocol.kind": "cyclic", "protocol.cyclic_strains": list(test["path"])}
     else:
         out |= {"protocol.kind": "compression", "protocol.target_strain": test["path"][-1]}
@@ -244,11 +253,13 @@ MODEL_SEEDS = 8
 
 
 def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = REPLICATES, noise_rel: float = 0.02,
-                  noise_corr: float = 0.03, points: int = 100, observed: tuple[str, ...] = OBSERVED) -> Path:
+                  noise_corr: float = 0.03, points: int = 100, observed: tuple[str, ...] = OBSERVED,
+                  design: tuple[dict, ...] = DESIGN) -> Path:
     """Simulate the case's data (hidden effect on, data seeds) and write ``dataset.toml`` + curve CSVs: stress
     and each ``observed`` curve column, each with correlated noise of ``noise_rel`` of its own scale, and each
     ``observed`` as-made feature (:data:`AS_MADE_FEATURES`) of the first test's specimens, one value per specimen
-    with independent noise of ``noise_rel`` (every test's specimens have the same structure seeds)."""
+    with independent noise of ``noise_rel`` (every test's specimens have the same structure seeds). ``design``: the
+    tests (:data:`DESIGN`, or with :data:`FLEXURE_TEST`)."""
     import tomli_w
     from ..lab.cyclic import turning_points
     from .compare import run_scenes
@@ -263,9 +274,9 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
     folder.mkdir(parents=True, exist_ok=True)
     hidden = hidden_overrides(scene, case.effect, case.strength)
     scenes, names = [], []
-    for test in DESIGN:
+    for test in design:
         for r in range(replicates):
-            scenes.append(scene.with_overrides(hidden | _test_overrides(test) | {"structure.seed": case.data_seed + r}))
+            scenes.append(scene.with_overrides(hidden | _test_overrides(test, scene) | {"structure.seed": case.data_seed + r}))
             names.append((test, r))
     records = run_scenes(scenes, executor, desc=f"data case {case.index}")
     rng = np.random.default_rng(case.data_seed)
@@ -276,7 +287,7 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
         # the strain reversals stay exact, so every case's cyclic test has the same turning strains (shared model runs)
         grid = np.union1d(np.linspace(x[0], x[-1], points), x[turning_points(e)])
         columns = {"strain": np.interp(grid, x, e)}
-        for name in ("stress_pa", *(o for o in observed if o in OBSERVABLE_COLUMNS)):
+        for name in ("stress_pa", *(o for o in observed if o in OBSERVABLE_COLUMNS and test["kind"] != "flexure")):
             values = np.interp(grid, x, np.asarray(record["curve"][name], float))
             columns[name] = values + correlated_noise(rng, grid, noise_rel * float(np.max(np.abs(values))), noise_corr)
         if "broken_bond_fraction" in columns:
@@ -289,7 +300,7 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
         if r > 0:
             entry["same_as"] = f"{test['id']}_r0"
         tests.append(entry)
-        if test is DESIGN[0]:
+        if test is design[0]:
             for name, values in as_made.items():
                 value = record["summary"].get(AS_MADE_FEATURES[name])
                 if value is None:
@@ -306,13 +317,15 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
 
 
 def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
-             replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None) -> dict:
+             replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None,
+             design: tuple[dict, ...] = DESIGN) -> dict:
     """Make the case's data, diagnose, and add the named effect; the outcome as a dict."""
     from .add_effect import add_effect, expected_error_drop
     from .compare import load_targets
     from .diagnose import diagnose
     started = time.perf_counter()
-    dataset = write_dataset(folder / f"case_{case.index:02d}", case, scene, executor, replicates=replicates, observed=observed)
+    dataset = write_dataset(folder / f"case_{case.index:02d}", case, scene, executor, replicates=replicates, observed=observed,
+                            design=design)
     targets = load_targets(dataset)
     candidates = library_effects()
     report = diagnose(scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds,
@@ -361,7 +374,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
 
 
 def outside_signature(scene, executor, folder: Path, hidden: dict, observed: tuple[str, ...] = OBSERVED,
-                      model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES) -> list[dict]:
+                      model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES, design: tuple[dict, ...] = DESIGN) -> list[dict]:
     """Where an outside mechanism (the scene changes ``hidden``, :func:`hidden_overrides`) makes the model fail, as the
     diagnosis would test it: per regime, the most significant (test, quantity, shape) segment of its noise-free
     signature ({regime, test, quantity, shape, t, p_corrected}), most significant first.
@@ -377,7 +390,7 @@ def outside_signature(scene, executor, folder: Path, hidden: dict, observed: tup
     from .residuals import Whitener
     case = Case(-1, None, 0.0, data_seed=999)
     targets = load_targets(write_dataset(folder / "outside_reference", case, scene, executor, replicates=replicates,
-                                         observed=observed))
+                                         observed=observed, design=design))
     sims = [t for t in targets if t.blocks]
     seeds = signature_seeds_of(scene, model_seeds)
     variants = [{}, *base_variants(scene).values(), dict(hidden)]
@@ -468,8 +481,11 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
 def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: int = 0, effects=None, workers: int | None = None,
                  backend: str = "auto", cache_folder: Path | None = None, folder: Path | None = None, progress: bool = True,
                  scene_raw: dict | None = None, model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES,
-                 observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None) -> dict:
-    """The whole self-test; returns {"cases": [...], "summary": {...}, "seconds": ...}."""
+                 observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None, flexure: bool = False,
+                 add: bool = True) -> dict:
+    """The whole self-test; returns {"cases": [...], "summary": {...}, "seconds": ...}. ``flexure``: the design also
+    bends a beam (:data:`FLEXURE_TEST`); ``add``: add the named effect (False: the verdicts only, no error drops)."""
+    design = DESIGN + ((FLEXURE_TEST,) if flexure else ())
     with outside_registered():
         scene = model_scene(scene_raw)
         cases = make_cases(n_per_effect, n_null, outside, seed, effects)
@@ -480,13 +496,13 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
             with Executor(backend=backend, workers=workers, cache=cache, progress=progress) as executor:
                 results = []
                 for case in cases:
-                    results.append(run_case(case, scene, executor, base, model_seeds=model_seeds, replicates=replicates,
-                                            observed=observed, extra_signature_seeds=extra_signature_seeds))
+                    results.append(run_case(case, scene, executor, base, add=add, model_seeds=model_seeds, replicates=replicates,
+                                            observed=observed, extra_signature_seeds=extra_signature_seeds, design=design))
                     if progress:
                         r = results[-1]
                         print(f"case {r['case']}: hidden {r['hidden']}, {r['verdict_text']}, drop {r.get('error_drop')}", file=sys.stderr, flush=True)
                 signatures = {case.index: outside_signature(scene, executor, base, hidden_overrides(scene, case.effect, case.strength),
-                                                            observed, model_seeds, replicates)
+                                                            observed, model_seeds, replicates, design)
                               for case in cases if case.effect in OUTSIDE_MECHANISMS}
     summary = summarize(results, signatures)
     by_case = {r["case"]: r for r in results}

@@ -44,6 +44,6 @@ def recording_blueprint(bounds_nm: tuple | None = None) -> rrb.Blueprint:
         ),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(state="collapsed", timeline="strain", play_state="following"),
+        rrb.TimePanel(state="collapsed", timeline="strain"),
         collapse_panels=False,
     )
