@@ -46,9 +46,8 @@ def run(args) -> int:
     from ..effects.base import load_plugin
     from ..fit.test_plan import format_plan, pairs_from_diagnosis, plan_tests, plot_pair
     from ..jsonable import dumps
-    from ..outputs import atomic_dir, refuse_overwrite
+    from ..outputs import atomic_dir
     from ..scene import load_scene, parse_set
-    refuse_overwrite(args.out, args.overwrite, "result folder")
     for plugin in args.plugin or []:
         load_plugin(plugin)
     report = read_diagnosis(args.diagnosis)
