@@ -23,7 +23,7 @@ from aerowarp.fit.compare import load_targets
 from aerowarp.fit.diagnose import diagnose, format_report
 from aerowarp.fit.executor import Executor
 from aerowarp.fit.selftest import DATA_SEED_BASE, MODEL_SEEDS, Case, library_effects, write_dataset
-from aerowarp.fit.test_plan import format_plan, pairs_from_diagnosis, plan_tests, plot_pair
+from aerowarp.fit.test_plan import pairs_from_diagnosis, plan_tests, write_plan
 from aerowarp.jsonable import dumps
 from aerowarp.outputs import atomic_dir
 from aerowarp.scene import load_scene
@@ -58,10 +58,7 @@ def main() -> None:
             plan, observations = plan_tests(scene, pairs, executor, model_seeds=args.model_seeds)
             folder = tmp / f"plan_{args.effect}_vs_{other}"
             folder.mkdir()
-            (folder / "plan.json").write_text(dumps(plan, indent=2) + "\n")
-            (folder / "plan.txt").write_text(format_plan(plan) + "\n")
-            plot_pair(folder / f"plan_{args.effect}_vs_{other}.png", plan["pairs"][0], observations)
-            print("\n" + format_plan(plan))
+            print("\n" + write_plan(folder, plan, observations))
 
 
 if __name__ == "__main__":

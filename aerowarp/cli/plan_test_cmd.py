@@ -44,8 +44,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..effects.base import load_plugin
-    from ..fit.test_plan import format_plan, pairs_from_diagnosis, plan_tests, plot_pair
-    from ..jsonable import dumps
+    from ..fit.test_plan import pairs_from_diagnosis, plan_tests, write_plan
     from ..outputs import atomic_dir
     from ..scene import load_scene, parse_set
     for plugin in args.plugin or []:
@@ -63,11 +62,6 @@ def run(args) -> int:
         plan, observations = plan_tests(scene, pairs, executor, designs, model_seeds, replicates, args.noise_rel,
                                         args.noise_corr_strain)
         plan["diagnosis"] = str(args.diagnosis)
-        text = format_plan(plan)
-        (tmp / "plan.json").write_text(dumps(plan, indent=2) + "\n")
-        (tmp / "plan.txt").write_text(text + "\n")
-        for pair in plan["pairs"]:
-            a, b = (e["name"] for e in pair["effects"])
-            plot_pair(tmp / f"plan_{a}_vs_{b}.png", pair, observations)
+        text = write_plan(tmp, plan, observations)
     print(text)
     return 0

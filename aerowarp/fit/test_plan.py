@@ -362,3 +362,15 @@ def plot_pair(path: Path, pair: dict, observations: dict) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def write_plan(folder: Path, plan: dict, observations: dict) -> str:
+    """Write ``plan`` into ``folder`` (plan.json, plan.txt, a figure per pair: plan_A_vs_B.png); returns the text."""
+    from ..jsonable import dumps
+    text = format_plan(plan)
+    (folder / "plan.json").write_text(dumps(plan, indent=2) + "\n")
+    (folder / "plan.txt").write_text(text + "\n")
+    for pair in plan["pairs"]:
+        a, b = (e["name"] for e in pair["effects"])
+        plot_pair(folder / f"plan_{a}_vs_{b}.png", pair, observations)
+    return text
