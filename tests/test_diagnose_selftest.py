@@ -267,7 +267,7 @@ def test_the_flexure_design_adds_a_bending_test_of_stress_alone(tmp_path):
     assert beam.get("protocol").kind == "flexure" and beam.structure.particles > scene.structure.particles
 
 
-def test_the_selftest_cli_passes_the_design_and_verdicts_only(monkeypatch, capsys):
+def test_the_selftest_cli_passes_the_design_verdicts_only_and_paired(monkeypatch, capsys):
     seen = {}
 
     def fake_selftest(*args, **kwargs):
@@ -276,7 +276,50 @@ def test_the_selftest_cli_passes_the_design_and_verdicts_only(monkeypatch, capsy
 
     monkeypatch.setattr(selftest, "run_selftest", fake_selftest)
     from aerowarp.cli import main
-    assert main(["selftest-diagnosis", "--flexure", "--verdicts-only"]) == 0
-    assert seen["flexure"] is True and seen["add"] is False
+    assert main(["selftest-diagnosis", "--flexure", "--verdicts-only", "--paired"]) == 0
+    assert seen["flexure"] is True and seen["add"] is False and seen["paired"] is True
     assert main(["selftest-diagnosis"]) == 0
-    assert seen["flexure"] is False and seen["add"] is True
+    assert seen["flexure"] is False and seen["add"] is True and seen["paired"] is False
+
+
+def test_the_naming_threshold_is_the_bonferroni_bound_of_the_candidates_family_level():
+    assert selftest.naming_threshold_t(1, alpha=0.025) == pytest.approx(1.95996, abs=1e-4)
+    assert selftest.naming_threshold_t(8) == pytest.approx(2.7344, abs=1e-3)   # the library's 8 candidates at 0.025
+
+
+def test_a_paired_case_diagnoses_the_same_specimens_without_the_effect_and_its_trace_is_the_t_difference(tmp_path, monkeypatch):
+    """With ``paired`` a library case's specimens (the same data seed, so the same structures and noise draws: the as-made
+    test above) are diagnosed again with nothing hidden; the effect's trace is its candidate's t with minus without, and a
+    trace under the naming threshold marks the case undetectable, which the summary counts apart."""
+    from aerowarp.fit import compare as compare_module
+    from aerowarp.fit import diagnose as diagnose_module
+
+    def report(kind, effect, t):
+        return {"verdict": {"kind": kind, "effect": effect, "text": f"{kind} {effect}"},
+                "candidates": [{"effect": "rolling_resistance", "t": t, "significant": t > 3, "resolvable": True,
+                                "signature_reliability": 3.0, "signature_alignment_t": 2.0, "signature_seeds": 8,
+                                "expected_error_before": 0.05}]}
+
+    written, reports = [], []
+    monkeypatch.setattr(selftest, "write_dataset", lambda folder, case, *args, **kwargs: written.append((folder.name, case)) or folder)
+    monkeypatch.setattr(compare_module, "load_targets", lambda path: [])
+    monkeypatch.setattr(diagnose_module, "diagnose", lambda *args, **kwargs: reports.pop(0))
+    results = []
+    for index, (t_with, t_without, kind) in enumerate([(6.5, 1.0, "effect"), (2.9, 1.2, "none")]):
+        reports[:] = [report(kind, "rolling_resistance" if kind == "effect" else None, t_with), report("none", None, t_without)]
+        case = selftest.Case(index, "rolling_resistance", 0.1, data_seed=selftest.DATA_SEED_BASE + 17 * index)
+        results.append(selftest.run_case(case, "the model", None, tmp_path, add=False, paired=True))
+        twin = written[-1][1]
+        assert written[-1][0] == f"case_{index:02d}_without"
+        assert (twin.effect, twin.strength, twin.data_seed, twin.index) == (None, 0.0, case.data_seed, case.index)
+    assert [r["trace_t"] for r in results] == [pytest.approx(5.5), pytest.approx(1.7)]
+    assert [r["detectable"] for r in results] == [True, False]
+    assert [r["correct"] for r in results] == [True, False]
+    assert results[1]["paired_null"] == {"verdict": "none", "named": None, "verdict_text": "none None"}
+    summary = summarize(results + [{"case": 2, "hidden": None, "verdict": "none"}])
+    assert summary["top1_accuracy"] == 0.5 and summary["top1_accuracy_detectable"] == 1.0
+    assert summary["detectable_cases"] == 1 and summary["paired_null_false_positive_rate"] == 0.0
+    assert summary["undetectable"] == [{"case": 1, "hidden": "rolling_resistance", "strength": 0.1,
+                                        "trace_t": pytest.approx(1.7), "verdict": "none", "named": None}]
+    plain = summarize([{k: v for k, v in results[0].items() if k not in ("detectable", "trace_t", "paired_null")}])
+    assert plain["detectable_cases"] is None and plain["top1_accuracy_detectable"] is None and plain["undetectable"] == []

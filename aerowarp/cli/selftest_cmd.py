@@ -43,6 +43,10 @@ def register(subparsers) -> None:
                         help="the synthetic data also bend a beam (three-point bending to past its peak load)")
     parser.add_argument("--verdicts-only", action="store_true",
                         help="diagnose each case but add no effect (faster; no error drops)")
+    parser.add_argument("--paired", action="store_true",
+                        help="also diagnose each effect case's specimens without the effect (the same noise): a paired "
+                             "null case, and the effect's trace in the data (its t with minus without); the summary "
+                             "counts cases whose trace is under the naming threshold apart")
     parser.add_argument("--cache", type=Path, default=None, help="run-cache folder kept between invocations")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--workers", type=int, default=None)
@@ -58,13 +62,16 @@ def run(args) -> int:
     out = run_selftest(args.per_effect, args.null, args.outside, args.seed, effects, args.workers, args.executor,
                        cache_folder=args.cache, model_seeds=args.model_seeds, replicates=args.replicates,
                        extra_signature_seeds=args.extra_signature_seeds, flexure=args.flexure, add=not args.verdicts_only,
+                       paired=args.paired,
                        scene_raw=model_table(args.particles, args.speed, args.mass_scaling, raw),
                        observed=tuple(o.strip() for o in args.observables.split(",") if o.strip()))
     for r in out["cases"]:
         print(f"case {r['case']:2d} hidden={r['hidden'] or 'none':<26} strength={r['strength']:<8.3g} verdict={r['verdict']:<11} "
               f"named={r['named'] or '-':<26} {'OK ' if r['correct'] else 'BAD'} drop={_or_nan(r.get('error_drop')):.2f} "
               f"beyond-noise drop={_or_nan(r.get('systematic_error_drop')):.2f} "
-              f"top={r['top_candidates'][:2]}")
+              f"top={r['top_candidates'][:2]}" + (f" trace-t={r['trace_t']:.1f}" if "trace_t" in r else ""))
+        if r.get("paired_null"):
+            print(f"        without it: {r['paired_null']['verdict_text']}")
         if r.get("loop"):
             print(f"        then, with {r['loop']['added']} added: {r['loop']['verdict_text']}")
     print(json.dumps(out["summary"], indent=2))

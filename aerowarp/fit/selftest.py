@@ -16,6 +16,12 @@ seen by the design, and is judged like a null case (:func:`outside_outcome`). Wh
 verdict blames a library effect, that effect is added and the new scene diagnosed again, the user's next turn of the
 loop, judged apart.
 
+With ``paired`` each library effect case's specimens are also measured without the effect, with the same noise draws,
+and diagnosed: a paired null case, and the effect's *trace* in the data, the hidden candidate's t with the effect
+minus its t without (:func:`trace_t`; t is linear in the residual, so the noise's part cancels). A case whose trace
+is under the naming threshold (:func:`naming_threshold_t`) is one the diagnosis's own test would name less often
+than not even on noise-free data: the summary counts it apart (``top1_accuracy_detectable``, ``undetectable``).
+
 Because the model's simulations (base, sensitivities, signatures) do not depend on the data, they are
 computed once and shared by every case through the run cache.
 """
@@ -37,7 +43,7 @@ from ..errors import InputError
 from ..lab.dataset import OBSERVABLE_COLUMNS
 from ..scene import parse_scene
 from .cache import RunCache
-from .diagnose import DEFAULT_GUARD_ALPHA
+from .diagnose import DEFAULT_ALPHA, DEFAULT_GUARD_ALPHA
 from .executor import Executor
 
 CI_SCENE = {
@@ -316,10 +322,31 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
     return path
 
 
+def naming_threshold_t(candidates: int, alpha: float = DEFAULT_ALPHA) -> float:
+    """The one-sided t [1] at which one of ``candidates`` is named at family level ``alpha``: the Bonferroni bound
+    of the diagnosis's min-P correction (which needs a little less where the candidates' statistics correlate)."""
+    from scipy import stats
+    return float(stats.norm.isf(alpha / candidates))
+
+
+def hidden_t(report: dict, effect: str) -> float:
+    """The t [1] the diagnosis ``report`` gives the candidate ``effect`` (NaN where it was not a candidate)."""
+    return next((float(c["t"]) for c in report["candidates"] if c["effect"] == effect), math.nan)
+
+
+def trace_t(with_effect: dict, without_effect: dict, effect: str) -> float:
+    """The hidden ``effect``'s trace [1] in a dataset: its candidate's t on the data with the effect minus on the same
+    specimens and noise draws without it (two diagnosis reports). t = u . z / sd is linear in the residual z, so the
+    noise's part cancels and what is left is the t the effect's own change of the data earns, up to the small change
+    the effect makes to the replicates' scatter (sd) and to a re-measured signature (step 8)."""
+    return hidden_t(with_effect, effect) - hidden_t(without_effect, effect)
+
+
 def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
              replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None,
-             design: tuple[dict, ...] = DESIGN) -> dict:
-    """Make the case's data, diagnose, and add the named effect; the outcome as a dict."""
+             design: tuple[dict, ...] = DESIGN, paired: bool = False) -> dict:
+    """Make the case's data, diagnose, and add the named effect; the outcome as a dict. ``paired``: a library effect's
+    specimens are also diagnosed without it (the module docstring): ``paired_null``, ``trace_t`` and ``detectable``."""
     from .add_effect import add_effect, expected_error_drop
     from .compare import load_targets
     from .diagnose import diagnose
@@ -328,8 +355,12 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
                             design=design)
     targets = load_targets(dataset)
     candidates = library_effects()
-    report = diagnose(scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds,
-                      extra_signature_seeds=extra_signature_seeds)
+
+    def diagnosed(dataset_path):
+        return diagnose(scene, load_targets(dataset_path), candidates=candidates, executor=executor, model_seeds=model_seeds,
+                        extra_signature_seeds=extra_signature_seeds)
+
+    report = diagnosed(dataset)
     verdict = report["verdict"]
     group = verdict.get("ambiguity_group") or ([verdict["effect"]] if verdict.get("effect") else [])
     out = {"case": case.index, "hidden": case.effect, "strength": case.strength, "verdict": verdict["kind"],
@@ -349,6 +380,14 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
     else:
         out["correct"] = verdict["kind"] == "effect" and verdict["effect"] == case.effect   # named, or first of its group
         out["best_candidate_correct"] = case.effect in group
+        if paired:
+            twin = dataclasses.replace(case, effect=None, strength=0.0)
+            twin_report = diagnosed(write_dataset(folder / f"case_{case.index:02d}_without", twin, scene, executor,
+                                                  replicates=replicates, observed=observed, design=design))
+            out["paired_null"] = {"verdict": twin_report["verdict"]["kind"], "named": twin_report["verdict"].get("effect"),
+                                  "verdict_text": twin_report["verdict"]["text"]}
+            out["trace_t"] = trace_t(report, twin_report, case.effect)
+            out["detectable"] = bool(out["trace_t"] >= naming_threshold_t(len(candidates)))
     if add and verdict["kind"] == "effect":
         named = verdict["effect"]
         row = next(c for c in report["candidates"] if c["effect"] == named)
@@ -459,6 +498,9 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
     drops_all = [r["error_drop_with_observables"] for r in named]
     drops_systematic = [r["systematic_error_drop"] for r in named if r.get("systematic_error_drop") is not None]
     resolvable = [r for r in effect_cases if r["hidden"] not in r.get("not_resolvable", [])]
+    traced = [r for r in effect_cases if "detectable" in r]
+    detectable = [r for r in traced if r["detectable"]]
+    paired_nulls = [r["paired_null"] for r in traced]
     per_effect: dict[str, list] = {}
     for r in effect_cases:
         per_effect.setdefault(r["hidden"], []).append(bool(r["correct"]))
@@ -474,6 +516,12 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
         "median_systematic_error_drop": float(np.median(drops_systematic)) if drops_systematic else None,
         "within_noise_after_add_effect": float(np.mean([r["error_after"] <= r["noise_level"] for r in named])) if named else None,
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
+        "top1_accuracy_detectable": float(np.mean([r["correct"] for r in detectable])) if detectable else None,
+        "detectable_cases": len(detectable) if traced else None,
+        "undetectable": [{key: r[key] for key in ("case", "hidden", "strength", "trace_t", "verdict", "named")}
+                         for r in traced if not r["detectable"]],
+        "paired_null_false_positive_rate": (float(np.mean([n["verdict"] != "none" for n in paired_nulls]))
+                                            if paired_nulls else None),
         "outside": [outside_outcome(r, (signatures or {}).get(r["case"])) for r in outside_cases],
     }
 
@@ -482,9 +530,10 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
                  backend: str = "auto", cache_folder: Path | None = None, folder: Path | None = None, progress: bool = True,
                  scene_raw: dict | None = None, model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES,
                  observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None, flexure: bool = False,
-                 add: bool = True) -> dict:
+                 add: bool = True, paired: bool = False) -> dict:
     """The whole self-test; returns {"cases": [...], "summary": {...}, "seconds": ...}. ``flexure``: the design also
-    bends a beam (:data:`FLEXURE_TEST`); ``add``: add the named effect (False: the verdicts only, no error drops)."""
+    bends a beam (:data:`FLEXURE_TEST`); ``add``: add the named effect (False: the verdicts only, no error drops);
+    ``paired``: diagnose each library effect case's specimens without the effect too (:func:`run_case`)."""
     design = DESIGN + ((FLEXURE_TEST,) if flexure else ())
     with outside_registered():
         scene = model_scene(scene_raw)
@@ -497,7 +546,8 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
                 results = []
                 for case in cases:
                     results.append(run_case(case, scene, executor, base, add=add, model_seeds=model_seeds, replicates=replicates,
-                                            observed=observed, extra_signature_seeds=extra_signature_seeds, design=design))
+                                            observed=observed, extra_signature_seeds=extra_signature_seeds, design=design,
+                                            paired=paired))
                     if progress:
                         r = results[-1]
                         print(f"case {r['case']}: hidden {r['hidden']}, {r['verdict_text']}, drop {r.get('error_drop')}", file=sys.stderr, flush=True)
