@@ -20,7 +20,8 @@ With ``paired`` each library effect case's specimens are also measured without t
 and diagnosed: a paired null case, and the effect's *trace* in the data, the hidden candidate's t with the effect
 minus its t without (:func:`trace_t`; t is linear in the residual, so the noise's part cancels). A case whose trace
 is under the naming threshold (:func:`naming_threshold_t`) is one the diagnosis's own test would name less often
-than not even on noise-free data: the summary counts it apart (``top1_accuracy_detectable``, ``undetectable``).
+than not even on noise-free data: the summary counts it apart (``top1_accuracy_detectable``, ``undetectable``), and
+gives per effect the strength at which its trace would reach the threshold (``detection_limits``, :func:`detection_limit`).
 
 Because the model's simulations (base, sensitivities, signatures) do not depend on the data, they are
 computed once and shared by every case through the run cache.
@@ -342,6 +343,14 @@ def trace_t(with_effect: dict, without_effect: dict, effect: str) -> float:
     return hidden_t(with_effect, effect) - hidden_t(without_effect, effect)
 
 
+def detection_limit(effect: str, strength: float, trace: float, threshold: float) -> float:
+    """The strength [the effect's strength unit] at which ``effect``'s trace would reach the naming ``threshold``, from one
+    case's ``trace`` at ``strength``, the trace taken as proportional to the strength's distance from null (inf where
+    the trace is not positive): the smallest strength this design names more often than not."""
+    null = _strength_range(effect)[0]
+    return null + (strength - null) * threshold / trace if trace > 0 else math.inf
+
+
 def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
              replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None,
              design: tuple[dict, ...] = DESIGN, paired: bool = False) -> dict:
@@ -387,7 +396,9 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
             out["paired_null"] = {"verdict": twin_report["verdict"]["kind"], "named": twin_report["verdict"].get("effect"),
                                   "verdict_text": twin_report["verdict"]["text"]}
             out["trace_t"] = trace_t(report, twin_report, case.effect)
-            out["detectable"] = bool(out["trace_t"] >= naming_threshold_t(len(candidates)))
+            threshold = naming_threshold_t(len(candidates))
+            out["detectable"] = bool(out["trace_t"] >= threshold)
+            out["detection_limit"] = detection_limit(case.effect, case.strength, out["trace_t"], threshold)
     if add and verdict["kind"] == "effect":
         named = verdict["effect"]
         row = next(c for c in report["candidates"] if c["effect"] == named)
@@ -522,6 +533,8 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
                          for r in traced if not r["detectable"]],
         "paired_null_false_positive_rate": (float(np.mean([n["verdict"] != "none" for n in paired_nulls]))
                                             if paired_nulls else None),
+        "detection_limits": {name: float(np.median([r["detection_limit"] for r in traced if r["hidden"] == name]))
+                             for name in dict.fromkeys(r["hidden"] for r in traced)},
         "outside": [outside_outcome(r, (signatures or {}).get(r["case"])) for r in outside_cases],
     }
 
