@@ -327,5 +327,18 @@ def test_a_paired_case_diagnoses_the_same_specimens_without_the_effect_and_its_t
                                         "trace_t": pytest.approx(1.7), "verdict": "none", "named": None}]
     assert summary["detection_limits"] == {"rolling_resistance": pytest.approx(np.median([r["detection_limit"] for r in results]))}
     assert selftest.detection_limit("rolling_resistance", 0.1, -0.5, 2.7) == np.inf
+    assert summary["top1_accuracy_at_power"] == pytest.approx(summary["naming_rate_at_power"]["rolling_resistance"])
     plain = summarize([{k: v for k, v in results[0].items() if k not in ("detectable", "trace_t", "paired_null")}])
     assert plain["detectable_cases"] is None and plain["top1_accuracy_detectable"] is None and plain["undetectable"] == []
+
+
+def test_the_naming_rate_at_a_power_falls_with_the_detection_limit_and_is_the_threshold_tail_at_zero_trace():
+    """An effect whose detection limit lies far below every drawn strength is always named, one whose limit is far above
+    them is named at the threshold's tail rate (t ~ N(0, 1)), and a higher limit never names more."""
+    from scipy import stats
+    with outside_registered():
+        rates = [selftest.naming_rate_at_power({"rolling_resistance": limit}, draws=200)["rolling_resistance"]
+                 for limit in (1e-4, 0.1, 0.2, 1e6)]
+        assert rates[0] == pytest.approx(1.0)
+        assert rates[-1] == pytest.approx(stats.norm.sf(selftest.naming_threshold_t(8)), rel=1e-3)
+        assert rates == sorted(rates, reverse=True) and 0.1 < rates[1] < 0.9

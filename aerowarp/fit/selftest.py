@@ -21,7 +21,9 @@ and diagnosed: a paired null case, and the effect's *trace* in the data, the hid
 minus its t without (:func:`trace_t`; t is linear in the residual, so the noise's part cancels). A case whose trace
 is under the naming threshold (:func:`naming_threshold_t`) is one the diagnosis's own test would name less often
 than not even on noise-free data: the summary counts it apart (``top1_accuracy_detectable``, ``undetectable``), and
-gives per effect the strength at which its trace would reach the threshold (``detection_limits``, :func:`detection_limit`).
+gives per effect the strength at which its trace would reach the threshold (``detection_limits``, :func:`detection_limit`)
+and the top-1 accuracy this power allows over the benchmark's strength draws (``top1_accuracy_at_power``,
+:func:`naming_rate_at_power`).
 
 Because the model's simulations (base, sensitivities, signatures) do not depend on the data, they are
 computed once and shared by every case through the run cache.
@@ -351,6 +353,23 @@ def detection_limit(effect: str, strength: float, trace: float, threshold: float
     return null + (strength - null) * threshold / trace if trace > 0 else math.inf
 
 
+def naming_rate_at_power(detection_limits: dict[str, float], draws: int = 2000) -> dict[str, float]:
+    """Per effect of ``detection_limits`` ({effect: :func:`detection_limit`}), the fraction [1] of the benchmark's
+    hidden strengths (:func:`make_cases`, ``draws`` draws) that a diagnosis of this power names: P(t >= threshold)
+    with t ~ N(trace, 1) and the trace proportional to the strength, trace = threshold (s - null) / (limit - null).
+    Their mean over the effects is the top-1 accuracy to expect from naming each effect exactly when its t reaches
+    the threshold: what the design's power allows, whatever the verdict's rules."""
+    from scipy import stats
+    threshold = naming_threshold_t(len(library_effects()))
+    named: dict[str, list] = {name: [] for name in detection_limits}
+    for seed in range(draws):
+        for case in make_cases(1, 0, 0, seed=seed, effects=list(detection_limits)):
+            null = _strength_range(case.effect)[0]
+            trace = threshold * (case.strength - null) / (detection_limits[case.effect] - null)
+            named[case.effect].append(float(stats.norm.sf(threshold - trace)))
+    return {name: float(np.mean(values)) for name, values in named.items()}
+
+
 def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
              replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None,
              design: tuple[dict, ...] = DESIGN, paired: bool = False) -> dict:
@@ -512,6 +531,9 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
     traced = [r for r in effect_cases if "detectable" in r]
     detectable = [r for r in traced if r["detectable"]]
     paired_nulls = [r["paired_null"] for r in traced]
+    limits = {name: float(np.median([r["detection_limit"] for r in traced if r["hidden"] == name]))
+              for name in dict.fromkeys(r["hidden"] for r in traced)}
+    rates = naming_rate_at_power(limits) if limits else {}
     per_effect: dict[str, list] = {}
     for r in effect_cases:
         per_effect.setdefault(r["hidden"], []).append(bool(r["correct"]))
@@ -533,8 +555,9 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
                          for r in traced if not r["detectable"]],
         "paired_null_false_positive_rate": (float(np.mean([n["verdict"] != "none" for n in paired_nulls]))
                                             if paired_nulls else None),
-        "detection_limits": {name: float(np.median([r["detection_limit"] for r in traced if r["hidden"] == name]))
-                             for name in dict.fromkeys(r["hidden"] for r in traced)},
+        "detection_limits": limits,
+        "naming_rate_at_power": rates,
+        "top1_accuracy_at_power": float(np.mean(list(rates.values()))) if rates else None,
         "outside": [outside_outcome(r, (signatures or {}).get(r["case"])) for r in outside_cases],
     }
 
