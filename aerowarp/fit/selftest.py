@@ -384,11 +384,11 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
     targets = load_targets(dataset)
     candidates = library_effects()
 
-    def diagnosed(dataset_path):
-        return diagnose(scene, load_targets(dataset_path), candidates=candidates, executor=executor, model_seeds=model_seeds,
+    def diagnosed(measured):
+        return diagnose(scene, measured, candidates=candidates, executor=executor, model_seeds=model_seeds,
                         extra_signature_seeds=extra_signature_seeds)
 
-    report = diagnosed(dataset)
+    report = diagnosed(targets)
     verdict = report["verdict"]
     group = verdict.get("ambiguity_group") or ([verdict["effect"]] if verdict.get("effect") else [])
     out = {"case": case.index, "hidden": case.effect, "strength": case.strength, "verdict": verdict["kind"],
@@ -410,8 +410,8 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
         out["best_candidate_correct"] = case.effect in group
         if paired:
             twin = dataclasses.replace(case, effect=None, strength=0.0)
-            twin_report = diagnosed(write_dataset(folder / f"case_{case.index:02d}_without", twin, scene, executor,
-                                                  replicates=replicates, observed=observed, design=design))
+            twin_report = diagnosed(load_targets(write_dataset(folder / f"case_{case.index:02d}_without", twin, scene, executor,
+                                                               replicates=replicates, observed=observed, design=design)))
             out["paired_null"] = {"verdict": twin_report["verdict"]["kind"], "named": twin_report["verdict"].get("effect"),
                                   "verdict_text": twin_report["verdict"]["text"]}
             out["trace_t"] = trace_t(report, twin_report, case.effect)
