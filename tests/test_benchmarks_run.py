@@ -37,3 +37,35 @@ def test_only_the_structural_mechanisms_move_the_as_made_surface_area_the_unifor
     assert changes["close_dead_ends"] == [0.0, 0.0]
     assert all(abs(c) < 0.03 for c in changes["prune_dead_ends"])
     assert all(c > 0.05 for c in changes[UNIFORM_PARTICLES])
+
+
+def test_pool_draws_summarises_every_draws_cases_together_and_keeps_their_outside_outcomes(tmp_path, monkeypatch):
+    """benchmarks/pool_draws.py: the pooled summary is the summary of all draws' library and null cases at once; each
+    draw's outside outcomes (judged against its own signatures) are carried over; an existing --out is refused."""
+    import json
+    from aerowarp.fit.selftest import summarize
+    effect = {"case": 0, "hidden": "rate_dependent_bonds", "strength": 0.1, "verdict": "effect", "named": "rate_dependent_bonds",
+              "correct": True, "trace_t": 5.0, "detectable": True, "paired_null": {"verdict": "none"}}
+    weak = effect | {"case": 1, "strength": 0.03, "verdict": "none", "named": None, "correct": False, "trace_t": 1.0,
+                     "detectable": False}
+    null = {"case": 2, "hidden": None, "strength": 0.0, "verdict": "unexplained", "named": None, "correct": False}
+    draws = [{"cases": [effect, null], "summary": {"outside": [{"case": 3, "correct": True}]}},
+             {"cases": [weak, null | {"verdict": "none", "correct": True}], "summary": {"outside": []}}]
+    paths = []
+    for k, draw in enumerate(draws):
+        paths.append(tmp_path / f"draw{k}.json")
+        paths[-1].write_text(json.dumps(draw))
+    out = tmp_path / "pooled.json"
+    done = subprocess.run([sys.executable, "benchmarks/pool_draws.py", *map(str, paths), "--out", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "draw0.json: 1/1 named, 1/1 null datasets with a verdict" in done.stdout
+    pooled = json.loads(out.read_text())
+    expected = summarize([effect, null, weak, null | {"verdict": "none", "correct": True}])
+    assert pooled["top1_accuracy"] == expected["top1_accuracy"] == 0.5
+    assert pooled["top1_accuracy_detectable"] == 1.0 and pooled["false_positive_rate"] == 0.5
+    assert pooled["detection_limits"] == pytest.approx(expected["detection_limits"])
+    assert pooled["outside"] == [{"case": 3, "correct": True}]
+    again = subprocess.run([sys.executable, "benchmarks/pool_draws.py", str(paths[0]), "--out", str(out)],
+                           capture_output=True, text=True, timeout=120)
+    assert again.returncode != 0 and "exists" in again.stderr

@@ -315,9 +315,6 @@ def test_a_paired_case_diagnoses_the_same_specimens_without_the_effect_and_its_t
         assert (twin.effect, twin.strength, twin.data_seed, twin.index) == (None, 0.0, case.data_seed, case.index)
     assert [r["trace_t"] for r in results] == [pytest.approx(5.5), pytest.approx(1.7)]
     assert [r["detectable"] for r in results] == [True, False]
-    null, _, _, _ = selftest._strength_range("rolling_resistance")
-    assert [r["detection_limit"] for r in results] == [pytest.approx(null + 0.1 * selftest.naming_threshold_t(8) / t)
-                                                       for t in (5.5, 1.7)]
     assert [r["correct"] for r in results] == [True, False]
     assert results[1]["paired_null"] == {"verdict": "none", "named": None, "verdict_text": "none None"}
     summary = summarize(results + [{"case": 2, "hidden": None, "verdict": "none"}])
@@ -325,7 +322,11 @@ def test_a_paired_case_diagnoses_the_same_specimens_without_the_effect_and_its_t
     assert summary["detectable_cases"] == 1 and summary["paired_null_false_positive_rate"] == 0.0
     assert summary["undetectable"] == [{"case": 1, "hidden": "rolling_resistance", "strength": 0.1,
                                         "trace_t": pytest.approx(1.7), "verdict": "none", "named": None}]
-    assert summary["detection_limits"] == {"rolling_resistance": pytest.approx(np.median([r["detection_limit"] for r in results]))}
+    null, _, _, _ = selftest._strength_range("rolling_resistance")
+    limits = [null + 0.1 * selftest.naming_threshold_t(8) / t for t in (5.5, 1.7)]
+    assert [selftest.detection_limit("rolling_resistance", 0.1, t, selftest.naming_threshold_t(8)) for t in (5.5, 1.7)] == \
+        [pytest.approx(limit) for limit in limits]
+    assert summary["detection_limits"] == {"rolling_resistance": pytest.approx(np.median(limits))}
     assert selftest.detection_limit("rolling_resistance", 0.1, -0.5, 2.7) == np.inf
     assert summary["top1_accuracy_at_power"] == pytest.approx(summary["naming_rate_at_power"]["rolling_resistance"])
     plain = summarize([{k: v for k, v in results[0].items() if k not in ("detectable", "trace_t", "paired_null")}])

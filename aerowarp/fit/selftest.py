@@ -415,9 +415,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
             out["paired_null"] = {"verdict": twin_report["verdict"]["kind"], "named": twin_report["verdict"].get("effect"),
                                   "verdict_text": twin_report["verdict"]["text"]}
             out["trace_t"] = trace_t(report, twin_report, case.effect)
-            threshold = naming_threshold_t(len(candidates))
-            out["detectable"] = bool(out["trace_t"] >= threshold)
-            out["detection_limit"] = detection_limit(case.effect, case.strength, out["trace_t"], threshold)
+            out["detectable"] = bool(out["trace_t"] >= naming_threshold_t(len(candidates)))
     if add and verdict["kind"] == "effect":
         named = verdict["effect"]
         row = next(c for c in report["candidates"] if c["effect"] == named)
@@ -531,7 +529,9 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
     traced = [r for r in effect_cases if "detectable" in r]
     detectable = [r for r in traced if r["detectable"]]
     paired_nulls = [r["paired_null"] for r in traced]
-    limits = {name: float(np.median([r["detection_limit"] for r in traced if r["hidden"] == name]))
+    threshold = naming_threshold_t(len(library_effects()))
+    limits = {name: float(np.median([detection_limit(name, r["strength"], r["trace_t"], threshold)
+                                     for r in traced if r["hidden"] == name]))
               for name in dict.fromkeys(r["hidden"] for r in traced)}
     rates = naming_rate_at_power(limits) if limits else {}
     per_effect: dict[str, list] = {}
