@@ -7,7 +7,9 @@ This is ``aerowarp selftest-diagnosis`` (design in aerowarp/fit/selftest.py) at 
 library effect and 4 null cases unless given. It prints each case and the summary: top-1 accuracy, median
 error drop after add-effect, false-positive rate on null cases, and the outside-library effect's verdict
 and regime. ``--cache DIR`` keeps the run cache between invocations (the model's runs are shared by every
-case and every invocation).
+case and every invocation). ``--paired`` also diagnoses each effect case's specimens without the effect (a paired
+null case, and the effect's trace: whether its data could show it); the ``--json`` of several draws (``--seed``)
+pool into one summary with ``python benchmarks/pool_draws.py``.
 """
 
 import sys
