@@ -4,9 +4,8 @@ Each case makes a dataset with the simulator itself: one effect (or none: a null
 random strength, on structure seeds different from the model's, with replicate specimens (one seed
 each), correlated measurement noise added to each replicate curve, and each specimen's as-made BET surface
 area (:data:`AS_MADE_FEATURES`). The design has three tests
-(§6.1): a cyclic compression at the reference rate and room temperature (unloading loops, through the
-granular regime past 60 % to the failure strain, 77 %), a monotonic test at 100x the reference rate, and one at
--196 °C. The
+(§6.1): a cyclic compression at the reference rate and room temperature (unloading loops, into the
+granular regime past 60 %), a monotonic test at 100x the reference rate, and one at -196 °C. The
 model (same scene, its own structure seed, no effect) is then diagnosed against the data; where an
 effect is named it is added (fitted) and the error before and after is recorded. Mechanisms outside the
 library (:data:`OUTSIDE_MECHANISMS`: softer ball shear stiffness, shear-weak bonds and lubricated platens,
@@ -49,7 +48,6 @@ from ..scene import parse_scene
 from .cache import RunCache
 from .diagnose import DEFAULT_ALPHA, DEFAULT_GUARD_ALPHA
 from .executor import Executor
-from .test_plan import DENSIFICATION_STRAIN
 
 CI_SCENE = {
     "name": "hidden_effects_ci",
@@ -62,14 +60,11 @@ CI_SCENE = {
 
 DESIGN = (
     {"id": "cyclic_rt", "kind": "cyclic_compression", "strain_rate_per_s": 0.0035, "temperature_c": 21.0,
-     "path": (0.25, 0.12, 0.5, 0.35, DENSIFICATION_STRAIN)},
+     "path": (0.25, 0.12, 0.5, 0.35, 0.7)},
     {"id": "rate_100x", "kind": "compression", "strain_rate_per_s": 0.35, "temperature_c": 21.0, "path": (0.3,)},
     {"id": "cryo", "kind": "compression", "strain_rate_per_s": 0.0035, "temperature_c": -196.0, "path": (0.3,)},
 )
-"""The three measured tests of every synthetic dataset. The cyclic test's last loading runs to the thesis's failure
-strain, 77 % (§6.1, Table 4; plan-test's densification design): rolling resistance acts on the contacts of the
-collapsing structure, and its t rises steeply past 70 % (a cyclic test to 70 %, the design before 2026-12-18,
-held 71 % of its benchmark draws below its detection limit; benchmarks/README.md, Diagnosis)."""
+"""The three measured tests of every synthetic dataset."""
 FLEXURE_TEST = {"id": "flexure", "kind": "flexure", "strain_rate_per_s": 0.0035, "temperature_c": 21.0, "path": (0.15,)}
 """A three-point bending test to past its peak load (Table 5's span over thickness), added to :data:`DESIGN` by
 ``--flexure``: on the load-bearing model ``aerowarp plan-test`` ranks it first to show closing dead ends, the

@@ -22,8 +22,6 @@ HERE = Path(__file__).parent
 MODEL_SCENE = HERE.parents[1] / "hidden_effects_ci.toml"
 DATA_SEED = 5000
 HIDDEN = {"effects.cryogenic_bonds.stiffening": 2.5}   # Fig. 20: E 450 MPa at -196 °C against 128 MPa, 450/128 - 1 = 2.5
-CYCLIC_PATH = (0.25, 0.12, 0.5, 0.35, 0.7)
-"""Strain reversals [1] of the cyclic test: the benchmark's when these files were written (it now loads to 77 %)."""
 
 
 def write(folder: Path, workers: int | None = None) -> Path:
@@ -33,9 +31,7 @@ def write(folder: Path, workers: int | None = None) -> Path:
     from aerowarp.scene import load_scene
     data_scene = load_scene(MODEL_SCENE).with_overrides(HIDDEN)
     with Executor(backend="local" if workers else "serial", workers=workers, progress=False) as executor:
-        design = tuple(test | {"path": CYCLIC_PATH} if test["kind"] == "cyclic_compression" else test for test in selftest.DESIGN)
-        return selftest.write_dataset(folder, selftest.Case(0, None, 0.0, data_seed=DATA_SEED), data_scene, executor,
-                                      design=design)
+        return selftest.write_dataset(folder, selftest.Case(0, None, 0.0, data_seed=DATA_SEED), data_scene, executor)
 
 
 if __name__ == "__main__":
