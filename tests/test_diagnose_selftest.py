@@ -268,6 +268,18 @@ def test_the_flexure_design_adds_a_bending_test_of_stress_alone(tmp_path):
     assert beam.get("protocol").kind == "flexure" and beam.structure.particles > scene.structure.particles
 
 
+def test_the_densification_design_adds_a_compression_to_the_failure_strain(tmp_path):
+    """``--densification`` adds a monotonic compression at the reference rate to 77 %, with every observable."""
+    from aerowarp.fit.compare import load_targets
+    scene = model_scene(model_table(particles=150))
+    design = (selftest.DESIGN[1], selftest.DENSIFICATION_TEST)
+    dataset = selftest.write_dataset(tmp_path, make_cases(0, 1, 0)[0], scene, None, replicates=2, design=design)
+    fast, densification = load_targets(dataset)
+    assert densification.kind == "compression" and densification.max_strain == pytest.approx(0.77, rel=0.01)
+    assert densification.conditions["strain_rate_per_s"] == pytest.approx(fast.conditions["strain_rate_per_s"] / 100.0)
+    assert {"stress_pa", "lateral_strain", "broken_bond_fraction"} <= {b.quantity for b in densification.blocks}
+
+
 def test_the_selftest_cli_passes_the_design_verdicts_only_and_paired(monkeypatch, capsys):
     seen = {}
 
@@ -277,10 +289,10 @@ def test_the_selftest_cli_passes_the_design_verdicts_only_and_paired(monkeypatch
 
     monkeypatch.setattr(selftest, "run_selftest", fake_selftest)
     from aerowarp.cli import main
-    assert main(["selftest-diagnosis", "--flexure", "--verdicts-only", "--paired"]) == 0
-    assert seen["flexure"] is True and seen["add"] is False and seen["paired"] is True
+    assert main(["selftest-diagnosis", "--flexure", "--densification", "--verdicts-only", "--paired"]) == 0
+    assert seen["flexure"] is True and seen["densification"] is True and seen["add"] is False and seen["paired"] is True
     assert main(["selftest-diagnosis"]) == 0
-    assert seen["flexure"] is False and seen["add"] is True and seen["paired"] is False
+    assert seen["flexure"] is False and seen["densification"] is False and seen["add"] is True and seen["paired"] is False
 
 
 def test_the_naming_threshold_is_the_bonferroni_bound_of_the_candidates_family_level():

@@ -41,6 +41,8 @@ def register(subparsers) -> None:
                              "surface area ('' for stress only)")
     parser.add_argument("--flexure", action="store_true",
                         help="the synthetic data also bend a beam (three-point bending to past its peak load)")
+    parser.add_argument("--densification", action="store_true",
+                        help="the synthetic data also compress to the failure strain, 77 %% (rolling resistance shows there)")
     parser.add_argument("--verdicts-only", action="store_true",
                         help="diagnose each case but add no effect (faster; no error drops)")
     parser.add_argument("--paired", action="store_true",
@@ -61,7 +63,8 @@ def run(args) -> int:
     effects = [e.strip() for e in args.effects.split(",")] if args.effects else None
     out = run_selftest(args.per_effect, args.null, args.outside, args.seed, effects, args.workers, args.executor,
                        cache_folder=args.cache, model_seeds=args.model_seeds, replicates=args.replicates,
-                       extra_signature_seeds=args.extra_signature_seeds, flexure=args.flexure, add=not args.verdicts_only,
+                       extra_signature_seeds=args.extra_signature_seeds, flexure=args.flexure, densification=args.densification,
+                       add=not args.verdicts_only,
                        paired=args.paired,
                        scene_raw=model_table(args.particles, args.speed, args.mass_scaling, raw),
                        observed=tuple(o.strip() for o in args.observables.split(",") if o.strip()))

@@ -48,6 +48,7 @@ from ..scene import parse_scene
 from .cache import RunCache
 from .diagnose import DEFAULT_ALPHA, DEFAULT_GUARD_ALPHA
 from .executor import Executor
+from .test_plan import DENSIFICATION_STRAIN
 
 CI_SCENE = {
     "name": "hidden_effects_ci",
@@ -70,6 +71,14 @@ FLEXURE_TEST = {"id": "flexure", "kind": "flexure", "strain_rate_per_s": 0.0035,
 ``--flexure``: on the load-bearing model ``aerowarp plan-test`` ranks it first to show closing dead ends, the
 benchmark's weakest effect (t = 4.5 against 3.1 for a compression to 30 %, README "The loop", step 4). Its curve
 is the stress alone (the observables are compression columns)."""
+
+DENSIFICATION_TEST = {"id": "densification", "kind": "compression", "strain_rate_per_s": 0.0035, "temperature_c": 21.0,
+                      "path": (DENSIFICATION_STRAIN,)}
+"""A monotonic compression at the reference rate to the thesis's failure strain, 77 % (§6.1, Table 4), added to
+:data:`DESIGN` by ``--densification``: plan-test's best design to show rolling resistance, which acts on the contacts
+of the collapsing structure (its t rises steeply past 70 %). A test of its own, not a longer cyclic test: loading the
+cyclic test on to 77 % multiplies its largest stress, and with it the noise of the curve's low-stress part and its
+regimes (benchmarks/README.md, Diagnosis)."""
 
 STRENGTH_RANGE = (0.7, 2.0)
 """A hidden effect's strength is null + u (probe - null), u log-uniform in this range (clipped to bounds),
@@ -566,11 +575,12 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
                  backend: str = "auto", cache_folder: Path | None = None, folder: Path | None = None, progress: bool = True,
                  scene_raw: dict | None = None, model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES,
                  observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None, flexure: bool = False,
-                 add: bool = True, paired: bool = False) -> dict:
+                 densification: bool = False, add: bool = True, paired: bool = False) -> dict:
     """The whole self-test; returns {"cases": [...], "summary": {...}, "seconds": ...}. ``flexure``: the design also
-    bends a beam (:data:`FLEXURE_TEST`); ``add``: add the named effect (False: the verdicts only, no error drops);
-    ``paired``: diagnose each library effect case's specimens without the effect too (:func:`run_case`)."""
-    design = DESIGN + ((FLEXURE_TEST,) if flexure else ())
+    bends a beam (:data:`FLEXURE_TEST`); ``densification``: it also compresses to 77 % (:data:`DENSIFICATION_TEST`);
+    ``add``: add the named effect (False: the verdicts only, no error drops); ``paired``: diagnose each library
+    effect case's specimens without the effect too (:func:`run_case`)."""
+    design = DESIGN + ((FLEXURE_TEST,) if flexure else ()) + ((DENSIFICATION_TEST,) if densification else ())
     with outside_registered():
         scene = model_scene(scene_raw)
         cases = make_cases(n_per_effect, n_null, outside, seed, effects)
