@@ -8,7 +8,8 @@ library effect and 4 null cases unless given. It prints each case and the summar
 error drop after add-effect, false-positive rate on null cases, and the outside-library effect's verdict
 and regime. ``--cache DIR`` keeps the run cache between invocations (the model's runs are shared by every
 case and every invocation). ``--paired`` also diagnoses each effect case's specimens without the effect (a paired
-null case, and the effect's trace: whether its data could show it); the ``--json`` of several draws (``--seed``)
+null case, and the effect's trace: whether its data could show it); ``--densification`` adds a compression to 77 %,
+where rolling resistance shows (benchmarks/README.md, Diagnosis, Latest); the ``--json`` of several draws (``--seed``)
 pool into one summary with ``python benchmarks/pool_draws.py``.
 """
 
