@@ -334,11 +334,12 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
     return path
 
 
-def naming_threshold_t(candidates: int, alpha: float = DEFAULT_ALPHA) -> float:
-    """The one-sided t [1] at which one of ``candidates`` is named at family level ``alpha``: the Bonferroni bound
-    of the diagnosis's min-P correction (which needs a little less where the candidates' statistics correlate)."""
+def naming_threshold_t(candidates: int | None = None, alpha: float = DEFAULT_ALPHA) -> float:
+    """The one-sided t [1] at which one of ``candidates`` (default: the library's, the benchmark's candidates) is
+    named at family level ``alpha``: the Bonferroni bound of the diagnosis's min-P correction (which needs a little
+    less where the candidates' statistics correlate)."""
     from scipy import stats
-    return float(stats.norm.isf(alpha / candidates))
+    return float(stats.norm.isf(alpha / (len(library_effects()) if candidates is None else candidates)))
 
 
 def hidden_t(report: dict, effect: str) -> float:
@@ -369,7 +370,7 @@ def naming_rate_at_power(detection_limits: dict[str, float], draws: int = 2000) 
     Their mean over the effects is the top-1 accuracy to expect from naming each effect exactly when its t reaches
     the threshold: what the design's power allows, whatever the verdict's rules."""
     from scipy import stats
-    threshold = naming_threshold_t(len(library_effects()))
+    threshold = naming_threshold_t()
     named: dict[str, list] = {name: [] for name in detection_limits}
     for seed in range(draws):
         for case in make_cases(1, 0, 0, seed=seed, effects=list(detection_limits)):
@@ -424,7 +425,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
             out["paired_null"] = {"verdict": twin_report["verdict"]["kind"], "named": twin_report["verdict"].get("effect"),
                                   "verdict_text": twin_report["verdict"]["text"]}
             out["trace_t"] = trace_t(report, twin_report, case.effect)
-            out["detectable"] = bool(out["trace_t"] >= naming_threshold_t(len(candidates)))
+            out["detectable"] = bool(out["trace_t"] >= naming_threshold_t())
     if add and verdict["kind"] == "effect":
         named = verdict["effect"]
         row = next(c for c in report["candidates"] if c["effect"] == named)
@@ -538,7 +539,7 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
     traced = [r for r in effect_cases if "detectable" in r]
     detectable = [r for r in traced if r["detectable"]]
     paired_nulls = [r["paired_null"] for r in traced]
-    threshold = naming_threshold_t(len(library_effects()))
+    threshold = naming_threshold_t()
     limits = {name: float(np.median([detection_limit(name, r["strength"], r["trace_t"], threshold)
                                      for r in traced if r["hidden"] == name]))
               for name in dict.fromkeys(r["hidden"] for r in traced)}
