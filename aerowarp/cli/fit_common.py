@@ -10,14 +10,26 @@ from ..scene import parse_set
 from .sweep_cmd import add_executor_arguments, executor_from_args
 
 
+def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
+    """--overwrite (of --out), --set (scene overrides) and --plugin (custom effects): see :func:`import_plugins`."""
+    parser.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
+    parser.add_argument("--set", action="append", metavar="section.key=VALUE", help="override a scene value (repeatable)")
+    parser.add_argument("--plugin", action="append", metavar="MODULE_OR_FILE.py", help="import a module that registers custom effects (repeatable)")
+
+
+def import_plugins(args: argparse.Namespace) -> None:
+    """Import every --plugin, so that the scene may name the effects they register."""
+    from ..effects.base import load_plugin
+    for plugin in args.plugin or []:
+        load_plugin(plugin)
+
+
 def add_common_arguments(parser: argparse.ArgumentParser, out_help: str) -> None:
     parser.add_argument("scene", type=Path, help="scene TOML file (its [effects.*] tables included)")
     parser.add_argument("--data", type=Path, required=True, metavar="DATASET", help="measured dataset.toml")
     parser.add_argument("--out", type=Path, required=True, help=out_help)
-    parser.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
-    parser.add_argument("--set", action="append", metavar="section.key=VALUE", help="override a scene value (repeatable)")
+    add_scene_arguments(parser)
     parser.add_argument("--tests", default=None, metavar="ID,ID", help="compare only these tests (default: every simulatable test of the dataset's material)")
-    parser.add_argument("--plugin", action="append", metavar="MODULE_OR_FILE.py", help="import a module that registers custom effects (repeatable)")
     noise = parser.add_argument_group("noise where the dataset gives no replicates")
     noise.add_argument("--noise-rel", type=float, default=0.05, metavar="F", help="stated noise [1] as a fraction of the stress scale or feature value (default 0.05)")
     noise.add_argument("--noise-corr-strain", type=float, default=0.05, metavar="L", help="correlation length of the noise along the curve [1 strain] (default 0.05)")
@@ -27,12 +39,10 @@ def add_common_arguments(parser: argparse.ArgumentParser, out_help: str) -> None
 
 def load_inputs(args: argparse.Namespace):
     """(scene, targets) from the flags; plug-ins are imported first so the scene may name their effects."""
-    from ..effects.base import load_plugin
     from ..errors import InputError
     from ..fit.compare import load_targets
     from ..fit.targets import NoiseModel
-    for plugin in args.plugin or []:
-        load_plugin(plugin)
+    import_plugins(args)
     if args.noise_rel <= 0 or args.noise_corr_strain < 0 or args.model_noise < 0:
         raise InputError("--noise-rel", None, "noise settings must be positive", "give --noise-rel > 0, --noise-corr-strain >= 0, --model-noise >= 0")
     scene = load_scene(args.scene, parse_set(args.set))

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import InputError
-from .fit_common import read_diagnosis
+from .fit_common import add_scene_arguments, import_plugins, read_diagnosis
 from .sweep_cmd import add_executor_arguments, executor_from_args
 
 DEFAULT_REPLICATES = 5
@@ -24,9 +24,7 @@ def register(subparsers) -> None:
     parser.add_argument("--diagnosis", type=Path, required=True, metavar="DIAGNOSIS_JSON",
                         help="the diagnosis.json written by 'aerowarp diagnose'")
     parser.add_argument("--out", type=Path, required=True, help="output folder: plan.json, plan.txt, plan_A_vs_B.png")
-    parser.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
-    parser.add_argument("--set", action="append", metavar="section.key=VALUE", help="override a scene value (repeatable)")
-    parser.add_argument("--plugin", action="append", metavar="MODULE_OR_FILE.py", help="import a module that registers custom effects (repeatable)")
+    add_scene_arguments(parser)
     parser.add_argument("--effects", default=None, metavar="A,B", help="the two effects to separate (default: every ambiguous pair); B = none asks which test would show A at all")
     parser.add_argument("--designs", default=",".join(PLANNED_DESIGNS), metavar="NAME,NAME",
                         help=f"planned test designs (default: all: {', '.join(PLANNED_DESIGNS)})")
@@ -43,12 +41,10 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..effects.base import load_plugin
     from ..fit.test_plan import pairs_from_diagnosis, plan_tests, write_plan
     from ..outputs import atomic_dir
     from ..scene import load_scene, parse_set
-    for plugin in args.plugin or []:
-        load_plugin(plugin)
+    import_plugins(args)
     report = read_diagnosis(args.diagnosis)
     effects = [e.strip() for e in args.effects.split(",") if e.strip()] if args.effects else None
     pairs = pairs_from_diagnosis(report, str(args.diagnosis), effects)

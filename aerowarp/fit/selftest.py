@@ -405,7 +405,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
            "named": verdict.get("effect"), "partial": verdict.get("partial_candidate"), "group": group, "regime": verdict.get("regime"),
            "verdict_text": verdict["text"],
            "top_candidates": [(c["effect"], round(c["t"], 1), bool(c["significant"])) for c in report["candidates"][:3]],
-           "error_before": report["candidates"][0]["expected_error_before"] if report["candidates"] else None,
+           "diagnosed_error": report["candidates"][0]["expected_error_before"] if report["candidates"] else None,
            "signature_reliability": {c["effect"]: c["signature_reliability"] for c in report["candidates"]},
            "signature_alignment_t": {c["effect"]: c["signature_alignment_t"] for c in report["candidates"]},
            "not_resolvable": [c["effect"] for c in report["candidates"] if not c["resolvable"]],
