@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, REFINE_MIN_RELIABILITY, RELIABILITY_TARGET, Candidate,
-                                   bounded_coefficient, complete_first, drop_p_value, encompassing_first, format_report,
+                                   NoiseEstimate, block_shrinkage, bounded_coefficient, shrunk, complete_first, drop_p_value, encompassing_first, format_report,
                                    fitted_signature_term, linear_diagnosis, needs_refinement, orthonormal_basis, project_out,
                                    refine_best_candidate, signature_alignment, signature_reliability)
 from aerowarp.fit.error_measures import overall_error, regime_errors
@@ -483,6 +483,38 @@ def test_a_noisy_signature_on_twice_the_seeds_is_named_more_often_than_a_clean_l
     assert reliability[8] < 1.5 < reliability[16] < RELIABILITY_TARGET
     assert named[16]["hump"] >= named[8]["hump"] + 6 and named[16]["broad"] <= named[8]["broad"] - 3
     assert named[16]["hump"] > named[16]["broad"]
+
+
+def test_a_block_of_seed_noise_is_shrunk_out_of_the_signature_and_the_signal_per_noise_rises():
+    """The hidden effect moves test a only; its signature, measured on 8 seeds, carries seed noise in both tests.
+    block_shrinkage gives each block 1 - tr Cov / |m|^2 (positive part): most of a, ~0 of b. b's noise leaves the
+    test direction u, so u mostly carries more of the true change per unit of the data's noise (the expected t) than
+    the measured signature does (not always: the base re-tune, common to both tests, mixes b's noise into a), and the
+    diagnosis tests along the shrunk direction."""
+    rng = np.random.default_rng(31)
+    w = Whitener(blocks())
+    basis = orthonormal_basis(w.matrix([BASE[name] for name in BASE]))
+    hump_in_a = [3.0 * CANDIDATES[2].signature[0], 0 * X]
+    expected_t = lambda u, noise: float(u @ w(hump_in_a)) / np.sqrt(noise.variance(u)[0])
+    weights, gains = [], []
+    for _ in range(30):
+        residual, terms = _estimated_noise_case(rng, 0.7, Candidate("truth", hump_in_a))
+        mean, deviations = _seed_signature(rng, hump_in_a, scale=1.5)
+        measured = Candidate("hump", mean, seed_deviations=deviations)
+        factors = block_shrinkage(measured, w)
+        noise_a = sum(float(np.sum(w.block(0, seed[0]) ** 2)) for seed in deviations) / (8 * 7)
+        assert factors[0] == pytest.approx(max(0.0, 1.0 - noise_a / float(np.sum(w.block(0, mean[0]) ** 2))))
+        weights.append(factors)
+        noise = NoiseEstimate(w, blocks(), terms)
+        u_shrunk = project_out(basis, w(shrunk(measured, factors).signature))
+        gains.append(expected_t(u_shrunk, noise) / expected_t(project_out(basis, w(mean)), noise))
+        row = linear_diagnosis(blocks(), residual, BASE, [measured], variance_terms=terms)["candidates"][0]
+        assert row["t"] == pytest.approx(noise.t_test(u_shrunk, w(residual), 1)["t"])
+        assert row["signature_block_weights"] == {"a.stress_pa": factors[0], "b.stress_pa": factors[1]}
+    weights = np.array(weights)
+    assert np.median(weights[:, 0]) > 0.8 and np.median(weights[:, 1]) < 0.05
+    assert np.mean(np.array(gains) > 1.0) >= 0.6 and np.median(gains) > 1.05
+    assert list(block_shrinkage(CANDIDATES[0], w)) == [1.0, 1.0]   # no seed noise measured: taken as exact
 
 
 def test_no_effect_verdict_names_the_candidates_the_design_cannot_resolve():

@@ -21,7 +21,11 @@ Method (linear, with common random numbers):
    signature with a minus sign, and on the same seeds that noise would correlate with the residual's
    and bias every t upwards (false positives on data with nothing hidden). A signature whose reliability
    (step 4) is below ``RELIABILITY_TARGET`` is measured again on further seeds, disjoint from both, and
-   averaged over all its seeds: which ones is decided from the model's runs alone, never from the residual;
+   averaged over all its seeds: which ones is decided from the model's runs alone, never from the residual.
+   Each block (test and quantity) of a signature is then shrunk by its positive-part James-Stein factor
+   (:func:`block_shrinkage`): a test in which the effect only decorrelates the trajectory would add its seed
+   noise, and none of the effect's signal, to the direction the candidate is tested and sized along. Whether
+   the design resolves a candidate at all (step 4) is asked of its signature as measured;
 3. what re-tuning the base parameters could absorb is projected out: P = I - Q Q^T with Q an
    orthonormal basis of span(J_b);
 4. a candidate is *resolvable* when its projected signature is larger than its own seed noise
@@ -266,6 +270,32 @@ def signature_alignment(projected_signature: np.ndarray, projected_residual: np.
     return {"t": t, "p": float(2.0 * law.sf(abs(t))) if sided == 0 else float(law.sf(sided * t))}
 
 
+def block_shrinkage(candidate: Candidate, whiten: Whitener) -> np.ndarray:
+    """Per-block factors w_b [1] of a candidate's seed-mean signature m: w_b = max(0, 1 - tr Cov(m_b) / |m_b|^2), each
+    block whitened, tr Cov(m_b) = sum_s |d_s,b|^2 / (K (K - 1)) from the K seeds' deviations d_s (as in
+    :func:`signature_reliability`): the positive-part James-Stein estimate of the share of the block's measured change
+    that is the effect's and not seed noise (the Wiener filter E[s_true | m] with a per-block prior of the size the
+    block shows beyond its noise). A block in which the effect only decorrelates the DEM trajectory (rolling
+    resistance in a compression to 30 %, bond plasticity's yield far from the broken-bond curve) gets ~0: it would add
+    seed noise to the test direction, and none of the effect's signal. All ones without deviations."""
+    if candidate.seed_deviations is None or len(candidate.seed_deviations) < 2:
+        return np.ones(len(candidate.signature))
+    k = len(candidate.seed_deviations)
+    factors = []
+    for index, change in enumerate(candidate.signature):
+        power = float(np.sum(whiten.block(index, change) ** 2))
+        noise = sum(float(np.sum(whiten.block(index, seed[index]) ** 2)) for seed in candidate.seed_deviations) / (k * (k - 1))
+        factors.append(max(0.0, 1.0 - noise / power) if power > 0.0 else 0.0)
+    return np.array(factors)
+
+
+def shrunk(candidate: Candidate, factors: np.ndarray) -> Candidate:
+    """``candidate`` with its signature and seed deviations scaled block by block by ``factors`` (:func:`block_shrinkage`)."""
+    return dataclasses.replace(candidate, signature=[w * np.asarray(v, float) for w, v in zip(factors, candidate.signature)],
+                               seed_deviations=None if candidate.seed_deviations is None else
+                               [[w * np.asarray(v, float) for w, v in zip(factors, seed)] for seed in candidate.seed_deviations])
+
+
 def orthonormal_basis(matrix: np.ndarray, rtol: float = 1e-8) -> np.ndarray:
     """Orthonormal basis (N, rank) of the column span of ``matrix`` (SVD, dropping singular values < rtol*max)."""
     if matrix.size == 0 or matrix.shape[1] == 0:
@@ -466,8 +496,13 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     error_now, error_all_now = overall_error(raw.blocks, raw.residual), overall_error(raw.blocks, raw.residual, observables=True)
     errors_retuned = regime_errors(raw.blocks, _split(retuned_raw, raw.blocks))
 
+    # each signature's estimate (step 2: blocks of seed noise shrunk away) chooses the test direction and sizes the
+    # candidate; whether the design resolves it at all is asked of the signature as measured
+    factors = {c.name: block_shrinkage(c, whiten) for c in candidates}
+    estimates = {c.name: shrunk(c, factors[c.name]) for c in candidates}
     rows = []
-    for cand in candidates:
+    for measured in candidates:
+        cand = estimates[measured.name]
         s = whiten(cand.signature)
         ps = project_out(basis, s)
         a, working_drop = bounded_coefficient(ps, pz, cand.bounds)
@@ -477,15 +512,16 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         drop = working_drop * float(ps @ ps) / variance if variance > 0 else 0.0
         p = test["p"] if drop > 0 else 1.0
         # joint least squares of base parameters and the candidate, at the bounded coefficient
-        s_raw = _stack(raw.signatures[cand.name])
+        s_raw = _stack([w * np.asarray(v, float) for w, v in zip(factors[cand.name], raw.signatures[cand.name])])
         delta = np.linalg.lstsq(jb, z - a * s, rcond=None)[0] if base_names else np.zeros(0)
         fitted_raw = raw_r - a * s_raw - jb_raw @ delta
         errors_after = regime_errors(raw.blocks, _split(fitted_raw, raw.blocks))
         absorbed = 1.0 - float(ps @ ps) / float(s @ s) if float(s @ s) > 0 else 1.0
-        deviations = (None if cand.seed_deviations is None
-                      else np.vstack([project_out(basis, whiten(dev)) for dev in cand.seed_deviations]))
-        reliability = signature_reliability(ps, deviations)
-        alignment = signature_alignment(ps, pz, deviations, sided)
+        ps_measured = project_out(basis, whiten(measured.signature))
+        deviations = (None if measured.seed_deviations is None
+                      else np.vstack([project_out(basis, whiten(dev)) for dev in measured.seed_deviations]))
+        reliability = signature_reliability(ps_measured, deviations)
+        alignment = signature_alignment(ps_measured, pz, deviations, sided)
         aligned = alignment["p"] * len(candidates) < guard_alpha   # Bonferroni over the candidates
         resolvable = reliability >= MIN_SIGNATURE_RELIABILITY or aligned
         fixes = {key: sorted(name for name, e in errors_after[key].items()
@@ -500,6 +536,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             "signature_reliability": reliability, "signature_alignment_t": alignment["t"],
             "signature_seeds": 0 if cand.seed_deviations is None else len(cand.seed_deviations),
             "signature_aligned": bool(aligned), "structural": cand.structural, "resolvable": bool(resolvable),
+            "signature_block_weights": {f"{b.test_id}.{b.quantity}": float(w) for b, w in zip(blocks, factors[cand.name])},
             "expected_error_before": error_now,
             "expected_error_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks)),
             "expected_error_all_before": error_all_now,
@@ -519,11 +556,9 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         row["below_first_order_floor"] = bool(detected and abs(row["coefficient"]) < FIRST_ORDER_FLOOR)
         row["significant"] = bool(detected and not row["below_first_order_floor"])
     rows.sort(key=lambda row: (not row["resolvable"], row["below_first_order_floor"], -row["chi2_drop"]))
-    by_name = {c.name: c for c in candidates}
-
     def after(row) -> tuple[np.ndarray, NoiseEstimate]:
         """(basis of the base and ``row``'s signature, the noise once it is fitted: its signature's seed noise too)."""
-        term = fitted_signature_term(by_name[row["effect"]], row["coefficient"]) if variance_terms is not None else None
+        term = fitted_signature_term(estimates[row["effect"]], row["coefficient"]) if variance_terms is not None else None
         return (orthonormal_basis(np.column_stack([jb, row["_s"]])),
                 noise if term is None else NoiseEstimate(whiten, blocks, [*variance_terms, term]))
 

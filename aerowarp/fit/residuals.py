@@ -90,6 +90,10 @@ class Whitener:
         parts = [solve_triangular(factor, np.asarray(v, float), lower=True) for factor, v in zip(self.factors, per_block)]
         return np.concatenate(parts) if parts else np.zeros(0)
 
+    def block(self, index: int, vector: np.ndarray) -> np.ndarray:
+        """L_b^-1 v for block ``index`` alone."""
+        return solve_triangular(self.factors[index], np.asarray(vector, float), lower=True)
+
     def matrix(self, columns: list[list[np.ndarray]]) -> np.ndarray:
         """Columns (each a list of per-block vectors) whitened into an (N, K) matrix."""
         if not columns:
