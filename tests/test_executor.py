@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from aerowarp.errors import InputError
-from aerowarp.fit.cache import RunCache, canonical_json, run_key
+from aerowarp.fit.cache import RunCache, canonical_json, code_digest, run_key
 from aerowarp.fit.executor import Executor, Job, RunsFailed, check_scheduler_address
 
 
@@ -42,6 +42,21 @@ def make_jobs(n: int, sleep_s: float = 0.0, seed: int = 1) -> list[Job]:
     return jobs
 
 
+def test_the_code_digest_changes_with_any_simulation_source_file(tmp_path):
+    """A refactor of a kernel (even one meant to be byte-identical) gives new run keys: cached runs made before it
+    are not reused."""
+    (tmp_path / "dem").mkdir()
+    (tmp_path / "dem" / "kernels.py").write_text("x = 1\n")
+    (tmp_path / "scene.py").write_text("y = 2\n")
+    before = code_digest(tmp_path, ("dem", "scene.py"))
+    assert code_digest(tmp_path, ("dem", "scene.py")) == before
+    (tmp_path / "dem" / "kernels.py").write_text("x = 1.0\n")
+    assert code_digest(tmp_path, ("dem", "scene.py")) != before
+    (tmp_path / "dem" / "kernels.py").write_text("x = 1\n")
+    (tmp_path / "dem" / "walls.py").write_text("")
+    assert code_digest(tmp_path, ("dem", "scene.py")) != before
+
+
 def test_run_key_is_a_content_hash():
     params = {"material": {"kn_n_per_m": 140.0, "friction": 0.6}, "structure": {"seed": 1, "box_m": (1e-7, 1e-7)}}
     reordered = {"structure": {"box_m": [1e-7, 1e-7], "seed": 1}, "material": {"friction": 0.6, "kn_n_per_m": 140.0}}
@@ -52,6 +67,7 @@ def test_run_key_is_a_content_hash():
     assert run_key("simulate", changed, 1) != key
     assert run_key("simulate", params, 2) != key
     assert run_key("simulate", params, 1, version="0.0.0") != key
+    assert run_key("simulate", params, 1, code="another source") != key
     assert run_key("other", params, 1) != key
     assert canonical_json({"a": np.float64(0.1), "b": np.int64(3), "c": -0.0}) == '{"a":0.1,"b":3,"c":0.0}'
 

@@ -2,8 +2,10 @@
 
 A run's key is the SHA-256 of the canonical JSON (sorted keys, no whitespace, floats written so
 that they read back exactly) of: the task's name, its full resolved parameter table, the structure
-seed and the aerowarp version. Changing any parameter, the seed, a default in the code's parameter
-tables (they are resolved into the table) or the package version gives a new key.
+seed, the aerowarp version and a digest of the simulation's source (:data:`SIMULATION_CODE`). Changing
+any parameter, the seed, a default in the code's parameter tables (they are resolved into the table),
+the package version or any file of the simulation's packages gives a new key: a refactor of a kernel
+that moves the last bit of a chaotic trajectory must not be answered from runs made before it.
 
 Entries are JSON files ``<folder>/<key[:2]>/<key>.json``, written to a temporary file in the same
 folder, flushed to disk and moved into place with ``os.replace``: a run killed at any moment leaves
@@ -63,9 +65,27 @@ def canonical_json(value: Any) -> str:
     return json.dumps(_canonical(value), sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
-def run_key(task: str, params: Mapping[str, Any], seed: int, version: str = __version__) -> str:
-    """SHA-256 hex digest identifying one run: task name, full parameter table, seed, package version."""
-    text = canonical_json({"task": task, "params": params, "seed": int(seed), "version": version})
+SIMULATED_BY = ("dem", "protocols", "structure", "effects", "scene.py", "config.py", "fit/tasks.py")
+"""The parts of the package (folders and files under aerowarp/) whose source decides what a run returns."""
+
+
+def code_digest(root: Path, parts: tuple[str, ...] = SIMULATED_BY) -> str:
+    """SHA-256 hex digest of the ``*.py`` files of ``parts`` under ``root`` (their paths and bytes, in path order)."""
+    digest = hashlib.sha256()
+    for part in parts:
+        path = root / part
+        for source in sorted(path.rglob("*.py")) if path.is_dir() else [path]:
+            digest.update(source.relative_to(root).as_posix().encode("utf-8") + b"\0" + source.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+SIMULATION_CODE = code_digest(Path(__file__).resolve().parents[1])
+"""Digest of the installed simulation source (:func:`code_digest`), part of every run key."""
+
+
+def run_key(task: str, params: Mapping[str, Any], seed: int, version: str = __version__, code: str = SIMULATION_CODE) -> str:
+    """SHA-256 hex digest identifying one run: task name, full parameter table, seed, package version, simulation source."""
+    text = canonical_json({"task": task, "params": params, "seed": int(seed), "version": version, "code": code})
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
