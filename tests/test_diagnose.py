@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, REFINE_MIN_RELIABILITY, RELIABILITY_TARGET, Candidate,
-                                   NoiseEstimate, block_shrinkage, bounded_coefficient, shrunk, complete_first, drop_p_value, encompassing_first, format_report,
-                                   fitted_signature_term, linear_diagnosis, needs_refinement, orthonormal_basis, project_out,
-                                   refine_best_candidate, signature_alignment, signature_reliability)
+                                   NoiseEstimate, block_shrinkage, bounded_coefficient, complete_first, drop_p_value,
+                                   encompassing_first, format_report, fitted_signature_term, linear_diagnosis,
+                                   needs_refinement, orthonormal_basis, project_out, refine_best_candidate,
+                                   signature_alignment, signature_reliability, shrunk)
 from aerowarp.fit.error_measures import overall_error, regime_errors
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term

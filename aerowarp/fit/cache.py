@@ -65,8 +65,11 @@ def canonical_json(value: Any) -> str:
     return json.dumps(_canonical(value), sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
-SIMULATED_BY = ("dem", "protocols", "structure", "effects", "scene.py", "config.py", "fit/tasks.py")
-"""The parts of the package (folders and files under aerowarp/) whose source decides what a run returns."""
+SIMULATED_BY = ("dem", "protocols", "structure", "effects", "record", "lab", "api.py", "scene.py", "config.py",
+                "warp_setup.py", "fit/tasks.py")
+"""The parts of the package (folders and files under aerowarp/) whose source decides what a run returns: a run goes
+from fit/tasks.py through api.simulate to the protocols (which use lab's formulas and record's events); the fitting
+and diagnosis code is left out, so changing a verdict rule re-runs nothing."""
 
 
 def code_digest(root: Path, parts: tuple[str, ...] = SIMULATED_BY) -> str:

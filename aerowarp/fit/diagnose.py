@@ -241,13 +241,19 @@ signature with reliability R a fraction (R - 1) / R of the power is signal, so i
 cos^2 = (R - 1) / R (R = 2: 45 degrees, 4: 30 degrees), and doubling its seeds takes R to 2 R - 1."""
 
 
+def seed_mean_noise(deviations: np.ndarray) -> float:
+    """tr Cov(m) [the signature's units squared] of a seed-mean signature m from its K >= 2 seeds' deviations d_s (rows,
+    or one projection per seed): sum_s |d_s|^2 / (K (K - 1))."""
+    k = len(deviations)
+    return float(np.sum(deviations ** 2)) / (k * (k - 1))
+
+
 def signature_reliability(projected_signature: np.ndarray, projected_deviations: np.ndarray | None) -> float:
     """R = |m|^2 / tr Cov(m) [1] of a seed-mean signature m from the K seeds' deviations d_s (rows, whitened and
-    projected like m): tr Cov(m) = sum_s |d_s|^2 / (K (K - 1)). R ~ 1 when m is seed noise only; inf without deviations."""
+    projected like m; :func:`seed_mean_noise`). R ~ 1 when m is seed noise only; inf without deviations."""
     if projected_deviations is None or len(projected_deviations) < 2:
         return math.inf
-    k = len(projected_deviations)
-    noise = float(np.sum(projected_deviations ** 2)) / (k * (k - 1))
+    noise = seed_mean_noise(projected_deviations)
     return float(projected_signature @ projected_signature) / noise if noise > 0 else math.inf
 
 
@@ -262,7 +268,7 @@ def signature_alignment(projected_signature: np.ndarray, projected_residual: np.
     if projected_deviations is None or len(projected_deviations) < 2:
         return {"t": math.inf, "p": 0.0}
     k = len(projected_deviations)
-    variance = float(np.sum((projected_deviations @ projected_residual) ** 2)) / (k * (k - 1))
+    variance = seed_mean_noise(projected_deviations @ projected_residual)
     if variance <= 0.0:
         return {"t": math.inf, "p": 0.0}
     t = float(projected_signature @ projected_residual) / math.sqrt(variance)
@@ -272,28 +278,31 @@ def signature_alignment(projected_signature: np.ndarray, projected_residual: np.
 
 def block_shrinkage(candidate: Candidate, whiten: Whitener) -> np.ndarray:
     """Per-block factors w_b [1] of a candidate's seed-mean signature m: w_b = max(0, 1 - tr Cov(m_b) / |m_b|^2), each
-    block whitened, tr Cov(m_b) = sum_s |d_s,b|^2 / (K (K - 1)) from the K seeds' deviations d_s (as in
-    :func:`signature_reliability`): the positive-part James-Stein estimate of the share of the block's measured change
+    block whitened, tr Cov(m_b) from the K seeds' deviations (:func:`seed_mean_noise`): the positive-part James-Stein estimate of the share of the block's measured change
     that is the effect's and not seed noise (the Wiener filter E[s_true | m] with a per-block prior of the size the
     block shows beyond its noise). A block in which the effect only decorrelates the DEM trajectory (rolling
     resistance in a compression to 30 %, bond plasticity's yield far from the broken-bond curve) gets ~0: it would add
     seed noise to the test direction, and none of the effect's signal. All ones without deviations."""
     if candidate.seed_deviations is None or len(candidate.seed_deviations) < 2:
         return np.ones(len(candidate.signature))
-    k = len(candidate.seed_deviations)
     factors = []
     for index, change in enumerate(candidate.signature):
         power = float(np.sum(whiten.block(index, change) ** 2))
-        noise = sum(float(np.sum(whiten.block(index, seed[index]) ** 2)) for seed in candidate.seed_deviations) / (k * (k - 1))
+        noise = seed_mean_noise(np.vstack([whiten.block(index, seed[index]) for seed in candidate.seed_deviations]))
         factors.append(max(0.0, 1.0 - noise / power) if power > 0.0 else 0.0)
     return np.array(factors)
 
 
+def scaled_blocks(per_block: Sequence[np.ndarray], factors: np.ndarray) -> list[np.ndarray]:
+    """Each block's vector times its factor."""
+    return [w * np.asarray(v, float) for w, v in zip(factors, per_block)]
+
+
 def shrunk(candidate: Candidate, factors: np.ndarray) -> Candidate:
     """``candidate`` with its signature and seed deviations scaled block by block by ``factors`` (:func:`block_shrinkage`)."""
-    return dataclasses.replace(candidate, signature=[w * np.asarray(v, float) for w, v in zip(factors, candidate.signature)],
+    return dataclasses.replace(candidate, signature=scaled_blocks(candidate.signature, factors),
                                seed_deviations=None if candidate.seed_deviations is None else
-                               [[w * np.asarray(v, float) for w, v in zip(factors, seed)] for seed in candidate.seed_deviations])
+                               [scaled_blocks(seed, factors) for seed in candidate.seed_deviations])
 
 
 def orthonormal_basis(matrix: np.ndarray, rtol: float = 1e-8) -> np.ndarray:
@@ -512,7 +521,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         drop = working_drop * float(ps @ ps) / variance if variance > 0 else 0.0
         p = test["p"] if drop > 0 else 1.0
         # joint least squares of base parameters and the candidate, at the bounded coefficient
-        s_raw = _stack([w * np.asarray(v, float) for w, v in zip(factors[cand.name], raw.signatures[cand.name])])
+        s_raw = _stack(scaled_blocks(raw.signatures[cand.name], factors[cand.name]))
         delta = np.linalg.lstsq(jb, z - a * s, rcond=None)[0] if base_names else np.zeros(0)
         fitted_raw = raw_r - a * s_raw - jb_raw @ delta
         errors_after = regime_errors(raw.blocks, _split(fitted_raw, raw.blocks))
@@ -556,6 +565,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         row["below_first_order_floor"] = bool(detected and abs(row["coefficient"]) < FIRST_ORDER_FLOOR)
         row["significant"] = bool(detected and not row["below_first_order_floor"])
     rows.sort(key=lambda row: (not row["resolvable"], row["below_first_order_floor"], -row["chi2_drop"]))
+
     def after(row) -> tuple[np.ndarray, NoiseEstimate]:
         """(basis of the base and ``row``'s signature, the noise once it is fitted: its signature's seed noise too)."""
         term = fitted_signature_term(estimates[row["effect"]], row["coefficient"]) if variance_terms is not None else None
