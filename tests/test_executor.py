@@ -16,8 +16,12 @@ import numpy as np
 import pytest
 
 from aerowarp.errors import InputError
-from aerowarp.fit.cache import RunCache, canonical_json, code_digest, run_key
+from aerowarp.effects import unregister_effect
+from aerowarp.effects.base import load_plugin
+from aerowarp.fit.cache import SIMULATED_BY, RunCache, canonical_json, code_digest, run_key
 from aerowarp.fit.executor import Executor, Job, RunsFailed, check_scheduler_address
+from aerowarp.fit.tasks import simulation_job
+from aerowarp.scene import load_scene
 
 
 def cheap_task(payload: dict) -> dict:
@@ -55,6 +59,105 @@ def test_the_code_digest_changes_with_any_simulation_source_file(tmp_path):
     (tmp_path / "dem" / "kernels.py").write_text("x = 1\n")
     (tmp_path / "dem" / "walls.py").write_text("")
     assert code_digest(tmp_path, ("dem", "scene.py")) != before
+
+
+PACKAGE = Path(__file__).resolve().parents[1] / "aerowarp"
+
+DECIDE_NOTHING_OF_A_RUN = {
+    "errors.py": "the InputError messages",
+    "outputs.py": "writing files without overwriting",
+    "result.py": "the Result container, filled in api.py",
+    "fit/__init__.py": "the package's docstring",
+    "fit/cache.py": "the keys and the cache's files",
+    "fit/executor.py": "where and in what order runs go",
+    "fit/params.py": "the [sweep] section, which takes no part in a run (tasks.NOT_SIMULATED)",
+}
+"""Modules a run imports that are left out of the code digest, and why each cannot change a run's result."""
+
+
+def imported_modules(entry: Path) -> set[str]:
+    """Paths (under aerowarp/) of the package's modules that ``entry`` imports, directly or through others, and the
+    ``__init__`` of each package on the way: a static reading of the import statements (at any depth of the code)."""
+    import ast
+
+    def module_file(parts: list[str]) -> Path | None:
+        path = PACKAGE.parent.joinpath(*parts)
+        return next((f for f in (path / "__init__.py", path.with_suffix(".py")) if f.is_file()), None)
+
+    seen, todo = set(), [entry]
+    while todo:
+        source = todo.pop()
+        if source in seen:
+            continue
+        seen.add(source)
+        package = list(source.relative_to(PACKAGE.parent).parts[:-1])
+        for node in ast.walk(ast.parse(source.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                base = package[:len(package) - node.level + 1] if node.level else []
+                module = base + (node.module.split(".") if node.module else [])
+                names = [module] + [module + [alias.name] for alias in node.names]
+            elif isinstance(node, ast.Import):
+                names = [alias.name.split(".") for alias in node.names]
+            else:
+                continue
+            for parts in names:
+                if parts[:1] == ["aerowarp"]:
+                    todo += [f for f in (module_file(parts[:i]) for i in range(2, len(parts) + 1)) if f]
+    return {f.relative_to(PACKAGE).as_posix() for f in seen}
+
+
+def test_every_module_a_run_imports_is_in_the_code_digest_or_decides_nothing_of_a_run():
+    """SIMULATED_BY is kept by hand: a module that a run's task reaches and that neither it covers nor
+    DECIDE_NOTHING_OF_A_RUN names would let a change of it answer new runs from the cache."""
+    def covered(module: str) -> bool:
+        return any(module == part or module.startswith(part + "/") for part in SIMULATED_BY)
+
+    reached = imported_modules(PACKAGE / "fit" / "tasks.py")
+    assert {"dem/kernels.py", "api.py", "effects/apply.py"} <= reached          # the reading follows the imports
+    assert sorted(m for m in reached if not covered(m) and m not in DECIDE_NOTHING_OF_A_RUN) == []
+    assert sorted(set(DECIDE_NOTHING_OF_A_RUN) - reached) == []                 # no stale exemption
+
+
+PLUGIN_SOURCE = textwrap.dedent("""
+    import dataclasses
+    from aerowarp.config import param
+    from aerowarp.effects import Effect, register_effect
+    from aerowarp.effects.base import set_material
+
+    @dataclasses.dataclass(frozen=True)
+    class StiffeningParams:
+        stiffening: float = param(0.0, unit="1", doc="fractional bond stiffening", ge=0.0, le=5.0)
+
+    def apply_stiffening(material, protocol, structure, params):
+        scale = material.bond_stiffness_scale * (1.0 + FACTOR * params.stiffening)
+        return set_material(material, "effects.test_cached_stiffening", bond_stiffness_scale=scale), structure
+
+    register_effect(Effect(name="test_cached_stiffening", meaning="bonds stiffen", params=StiffeningParams,
+                           strength="stiffening", probe=0.5, apply=apply_stiffening, laws=("bond_stiffness_scale",),
+                           regimes=("elastic",), conditions="every test", shows_in=("room_temperature",)),
+                    replace=True)
+""")
+
+
+def test_editing_a_plug_in_effect_gives_its_scenes_new_run_keys(tmp_path):
+    """A plug-in's source is outside the package's digest: the key of a scene that uses the effect holds its file, so
+    a run made before the user edits the plug-in is not reused; scenes without the effect keep their keys."""
+    plugin = tmp_path / "my_effect.py"
+    scene_file = tmp_path / "scene.toml"
+    scene_file.write_text(f'base = "{(PACKAGE.parent / "scenes" / "hidden_effects_ci.toml").as_posix()}"\n'
+                          "[effects.test_cached_stiffening]\nstiffening = 0.5\n")
+    try:
+        plugin.write_text("FACTOR = 1.0\n" + PLUGIN_SOURCE)
+        load_plugin(str(plugin))
+        scene = load_scene(scene_file)
+        plain = load_scene(PACKAGE.parent / "scenes" / "hidden_effects_ci.toml")
+        before, plain_before = simulation_job(scene).key, simulation_job(plain).key
+        assert simulation_job(scene).key == before
+        plugin.write_text("FACTOR = 2.0\n" + PLUGIN_SOURCE)
+        assert simulation_job(scene).key != before
+        assert simulation_job(plain).key == plain_before
+    finally:
+        unregister_effect("test_cached_stiffening")
 
 
 def test_run_key_is_a_content_hash():

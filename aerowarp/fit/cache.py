@@ -2,9 +2,10 @@
 
 A run's key is the SHA-256 of the canonical JSON (sorted keys, no whitespace, floats written so
 that they read back exactly) of: the task's name, its full resolved parameter table, the structure
-seed, the aerowarp version and a digest of the simulation's source (:data:`SIMULATION_CODE`). Changing
-any parameter, the seed, a default in the code's parameter tables (they are resolved into the table),
-the package version or any file of the simulation's packages gives a new key: a refactor of a kernel
+seed, the aerowarp version and a digest of the simulation's source (:data:`SIMULATION_CODE`, with the
+files of any plug-in effect the scene uses: :func:`aerowarp.fit.tasks.scene_code`). Changing any parameter,
+the seed, a default in the code's parameter tables (they are resolved into the table), the package
+version or any file of the simulation's packages or of a plug-in effect in use gives a new key: a refactor of a kernel
 that moves the last bit of a chaotic trajectory must not be answered from runs made before it.
 
 Entries are JSON files ``<folder>/<key[:2]>/<key>.json``, written to a temporary file in the same
@@ -66,10 +67,12 @@ def canonical_json(value: Any) -> str:
 
 
 SIMULATED_BY = ("dem", "protocols", "structure", "effects", "record", "lab", "api.py", "scene.py", "config.py",
-                "warp_setup.py", "fit/tasks.py")
+                "warp_setup.py", "jsonable.py", "fit/tasks.py")
 """The parts of the package (folders and files under aerowarp/) whose source decides what a run returns: a run goes
 from fit/tasks.py through api.simulate to the protocols (which use lab's formulas and record's events); the fitting
-and diagnosis code is left out, so changing a verdict rule re-runs nothing."""
+and diagnosis code is left out, so changing a verdict rule re-runs nothing. An effect defined outside these (a
+plug-in) adds its own file to its scenes' keys (:func:`aerowarp.fit.tasks.scene_code`). A test checks that every
+module fit/tasks.py imports is here or is named as deciding nothing about a run's result."""
 
 
 def code_digest(root: Path, parts: tuple[str, ...] = SIMULATED_BY) -> str:

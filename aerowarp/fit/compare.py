@@ -24,16 +24,15 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import InputError
-from ..jsonable import dumps, jsonable
+from ..jsonable import dumps
 from ..lab import compression
-from ..scene import Scene, parse_scene, section_types
-from .cache import run_key
+from ..scene import Scene, section_types
 from .error_measures import ERROR_TABLES, overall_error, regime_errors, systematic_error
-from .executor import Executor, Job
+from .executor import Executor
 from .residuals import Block
+from .tasks import simulate_record, simulation_job
 from .targets import NoiseModel, Target, build_targets, simulated_targets, skipped_tests
 
-TASK_NAME = "compare-simulate"
 
 
 # --- running simulations --------------------------------------------------------------------------
@@ -79,32 +78,10 @@ def flexure_overrides(scene: Scene, span_to_thickness: float | None = None) -> d
     return {"protocol.kind": "flexure", "protocol.lateral": "free", "structure.box_m": box, "structure.particles": particles}
 
 
-def simulate_record(payload: Mapping[str, Any]) -> dict[str, Any]:
-    """One simulation as a JSON-ready record: every curve column, the summary and the event counts.
-
-    Top-level and picklable: it runs in this process or on a Dask worker.
-    """
-    from ..api import simulate
-    scene = parse_scene(payload["scene"], payload["source"])
-    result = simulate(scene, progress=False)
-    curve = {name: np.asarray(values, dtype=float).tolist() for name, values in result.curve.items()}
-    counts: dict[str, int] = {}
-    for event in result.events:
-        counts[str(event.get("kind"))] = counts.get(str(event.get("kind")), 0) + 1
-    return {"curve": curve, "summary": jsonable(result.summary, keep_nan=True), "event_counts": counts}
-
-
-def scene_job(scene: Scene, label: str = "") -> Job:
-    """The job simulating ``scene``, keyed by its fully resolved table and structure seed."""
-    from .tasks import resolved_table
-    key = run_key(TASK_NAME, resolved_table(scene), scene.structure.seed)
-    return Job(key=key, payload={"scene": dict(scene.raw), "source": scene.source}, label=label)
-
-
 def run_scenes(scenes: Sequence[Scene], executor: Executor | None = None, desc: str = "simulations",
                labels: Sequence[str] | None = None) -> list[dict]:
     """Simulate every scene (the one batch function of compare/diagnose/add-effect): records in order."""
-    jobs = [scene_job(s, (labels[i] if labels else s.name)) for i, s in enumerate(scenes)]
+    jobs = [simulation_job(s, labels[i] if labels else s.name, simulate_record) for i, s in enumerate(scenes)]
     if executor is None:
         with Executor(backend="serial", progress=False) as local:
             return local.run(simulate_record, jobs, desc=desc)

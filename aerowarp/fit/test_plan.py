@@ -217,7 +217,8 @@ def simulate_designs(scene, effects: Sequence[EffectAt], designs: Sequence[str],
     {(design, "base" or effect name): (coordinate, values of each seed)} and the number of distinct simulations.
     An effect that does not act at a design's conditions is read from the base runs there."""
     from ..effects.base import get_effect
-    from .compare import run_scenes, scene_job
+    from .compare import run_scenes
+    from .tasks import simulate_record, simulation_job
     jobs, keys = [], []
     for design in designs:
         overrides = planned_overrides(scene, design)
@@ -238,7 +239,7 @@ def simulate_designs(scene, effects: Sequence[EffectAt], designs: Sequence[str],
         for label in ["base", *(e.name for e in effects)]:
             runs = [observed(records.get((design, label, s), records[(design, "base", s)]), design) for s in seeds]
             observations[(design, label)] = (runs[0][0], np.array([v for _, v in runs]))
-    return observations, len({scene_job(j).key for j in jobs})
+    return observations, len({simulation_job(j, task=simulate_record).key for j in jobs})
 
 
 def score_design(design: str, a: EffectAt, b: EffectAt, observations: dict, earlier: Sequence[dict], replicates: int,
