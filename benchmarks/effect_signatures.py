@@ -47,7 +47,7 @@ def on_grid(record: dict, column: str, grid: np.ndarray) -> np.ndarray:
 
 def detectability(base: np.ndarray, changed: np.ndarray, column: str) -> float:
     """RMS of the seed-mean change over RMS of the base seed scatter; rows are seeds, columns curve points."""
-    from aerowarp.fit.diagnose import LOG_FLOOR_FRACTION, log_transform
+    from aerowarp.fit.log_scale import LOG_FLOOR_FRACTION, log_transform
     if not np.all(np.isfinite(base)):
         return float("nan")
     scale = float(np.max(np.abs(base.mean(axis=0)))) or 1.0

@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from aerowarp.fit.diagnose import (MIN_SIGNATURE_RELIABILITY, REFINE_MIN_RELIABILITY, RELIABILITY_TARGET, Candidate,
-                                   NoiseEstimate, block_shrinkage, bounded_coefficient, complete_first, drop_p_value,
-                                   encompassing_first, format_report, fitted_signature_term, linear_diagnosis,
-                                   needs_refinement, orthonormal_basis, project_out, refine_best_candidate,
-                                   signature_alignment, signature_reliability, shrunk)
+from aerowarp.fit.diagnose import (REFINE_MIN_RELIABILITY, NoiseEstimate, bounded_coefficient, complete_first, drop_p_value,
+                                   encompassing_first, format_report, linear_diagnosis, needs_refinement, orthonormal_basis,
+                                   project_out, refine_best_candidate)
 from aerowarp.fit.error_measures import overall_error, regime_errors
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
+from aerowarp.fit.signatures import (MIN_SIGNATURE_RELIABILITY, RELIABILITY_TARGET, Candidate, block_shrinkage,
+                                     fitted_signature_term, shrunk, signature_alignment, signature_reliability)
 from aerowarp.fit.verdict import (ambiguity_groups, complete_note, decide, drop_difference_sd, encompassing_note, loading_note,
                                   missing_designs, reach_note, same_effect_leftover, segment_fit, sizing_note,
                                   unresolvable_advice)
@@ -316,9 +316,10 @@ def test_log_block_makes_multiplicative_scatter_additive_and_keeps_raw_error_tab
     """Specimens s_i = m * exp(e_i) (a seed 2-4x stiffer than another): in g = asinh(v / 2 s0) their deviations are
     e_i - mean(e) wherever m >> s0, the block's mean is the geometric mean, and sigma maps to sigma / m (shown at a
     floor of 2 % of the scale, where the curve spans 1.5 decades above it)."""
-    from aerowarp.fit import diagnose
-    from aerowarp.fit.diagnose import RawView, log_block, log_floor, log_transform
-    monkeypatch.setattr(diagnose, "LOG_FLOOR_FRACTION", 0.02)
+    from aerowarp.fit import log_scale
+    from aerowarp.fit.diagnose import RawView
+    from aerowarp.fit.log_scale import log_block, log_floor, log_transform
+    monkeypatch.setattr(log_scale, "LOG_FLOOR_FRACTION", 0.02)
     rng = np.random.default_rng(9)
     m = 1e5 * (1 + 20 * X)                       # Pa, max 1.7e6: s0 = 2 % of it
     e = rng.normal(0.0, 0.4, size=(10, 1))       # one multiplicative factor per specimen
@@ -349,7 +350,7 @@ def test_the_log_floor_keeps_measurement_noise_from_biasing_the_replicates_mean(
     (Jensen). At a floor of 2 % of the scale that is over a third of the noise's standard error (10 replicates) at
     a point where v ~ 2 s0, and a segment's level or slope adds tens of such points coherently; at
     LOG_FLOOR_FRACTION (10 %) it stays near a tenth."""
-    from aerowarp.fit.diagnose import LOG_FLOOR_FRACTION, log_transform
+    from aerowarp.fit.log_scale import LOG_FLOOR_FRACTION, log_transform
     rng = np.random.default_rng(4)
     v = np.linspace(0.0, 1.0, 200)                 # scale 1
     noise = 0.02 * rng.normal(size=(50_000, v.size))

@@ -18,7 +18,8 @@ from aerowarp.errors import InputError
 from aerowarp.fit import selftest
 from aerowarp.fit.cache import RunCache
 from aerowarp.fit.compare import model_seeds_of
-from aerowarp.fit.diagnose import RELIABILITY_TARGET, extension_seeds_of, signature_seeds_of
+from aerowarp.fit.diagnose import extension_seeds_of, signature_seeds_of
+from aerowarp.fit.signatures import RELIABILITY_TARGET
 from aerowarp.fit.executor import Executor
 from aerowarp.fit.selftest import (LUBRICATED_PLATENS, OUTSIDE, SHEAR_WEAK_BONDS, UNIFORM_PARTICLES, hidden_overrides,
                                    make_cases, model_scene, model_table, outside_signature, outside_registered, right_regimes,

@@ -3,7 +3,7 @@
 Method (linear, with common random numbers):
 
 0. the statistics run on g(v) = asinh(v / (2 s0)) of every compared value v (stress [Pa], a feature),
-   s0 = 10 % of the block's scale (:func:`log_block`, :data:`LOG_FLOOR_FRACTION`): g ~ ln v, so a residual is a
+   s0 = 10 % of the block's scale (:func:`~aerowarp.fit.log_scale.log_block`, :data:`~aerowarp.fit.log_scale.LOG_FLOOR_FRACTION`): g ~ ln v, so a residual is a
    relative error [1] (positive: measured above the model) and the multiplicative seed scatter of a small specimen
    becomes roughly additive and symmetric, while measurement noise of a few per cent of the scale, where it is
    as large as the values, stays in g's linear range; replicates and model seeds are averaged in g (geometric means),
@@ -23,14 +23,14 @@ Method (linear, with common random numbers):
    (step 4) is below ``RELIABILITY_TARGET`` is measured again on further seeds, disjoint from both, and
    averaged over all its seeds: which ones is decided from the model's runs alone, never from the residual.
    Each block (test and quantity) of a signature is then shrunk by its positive-part James-Stein factor
-   (:func:`block_shrinkage`): a test in which the effect only decorrelates the trajectory would add its seed
+   (:func:`~aerowarp.fit.signatures.block_shrinkage`): a test in which the effect only decorrelates the trajectory would add its seed
    noise, and none of the effect's signal, to the direction the candidate is tested and sized along. Whether
    the design resolves a candidate at all (step 4) is asked of its signature as measured;
 3. what re-tuning the base parameters could absorb is projected out: P = I - Q Q^T with Q an
    orthonormal basis of span(J_b);
 4. a candidate is *resolvable* when its projected signature is larger than its own seed noise
-   (:func:`signature_reliability` >= ``MIN_SIGNATURE_RELIABILITY``), or when the residual follows it further than
-   that noise could (:func:`signature_alignment`: u . z against z^T Cov(u) z, Student t on the signature seeds,
+   (:func:`~aerowarp.fit.signatures.signature_reliability` >= ``MIN_SIGNATURE_RELIABILITY``), or when the residual follows it further than
+   that noise could (:func:`~aerowarp.fit.signatures.signature_alignment`: u . z against z^T Cov(u) z, Student t on the signature seeds,
    Bonferroni over the candidates): a change that only decorrelates the DEM trajectory has a seed-mean signature
    of pure noise, which a large residual can match by chance, so an unresolvable candidate is reported but never
    named, while a real effect measured with more seed noise than signal (bond plasticity in a load-bearing
@@ -98,7 +98,10 @@ from scipy import stats
 
 from .error_measures import ERROR_TABLES, overall_error, regime_errors
 from .multiplicity import min_p_adjusted
-from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite
+from .log_scale import LOG_FLOOR_FRACTION, log_block, log_floor, log_transform
+from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite, split_blocks, stack_blocks
+from .signatures import (MIN_SIGNATURE_RELIABILITY, RELIABILITY_TARGET, Candidate, block_shrinkage, fitted_signature_term,
+                         scaled_blocks, shrunk, signature_alignment, signature_reliability)
 from .verdict import (FIRST_ORDER_FLOOR, ambiguity_groups, complete_note, decide, encompassing_note, loading_note,
                       reach_note, same_effect_leftover, segment_fit, sizing_note)
 
@@ -114,22 +117,6 @@ DEFAULT_AMBIGUITY_CHI2 = 4.0
 DEFAULT_EXPLAINED_FRACTION = 0.5
 SEGMENT_DEGREE = 3
 """Highest Legendre degree of the residual shapes tested in each (test, regime) segment."""
-
-
-@dataclasses.dataclass(frozen=True)
-class Candidate:
-    """A candidate effect for the linear diagnosis: its signature (per-block raw change at unit coefficient)
-    and the coefficient bounds (coefficient 1 = the probe strength, 0 = null)."""
-
-    name: str
-    signature: list[np.ndarray]
-    bounds: tuple[float, float] = (0.0, math.inf)
-    shows_in: tuple[str, ...] = ()
-    meaning: str = ""
-    seed_deviations: list[list[np.ndarray]] | None = None
-    """Per signature seed, its change minus the seed-mean ``signature`` (per block): the signature's own noise."""
-    structural: bool = False
-    """The effect changes the structure: per seed its strength selects a discrete set of particles or bonds."""
 
 
 REFINE_TOLERANCE = 0.1
@@ -229,82 +216,6 @@ def needs_refinement(row: dict, measured_at: float) -> bool:
             and signature_trusted(row))
 
 
-MIN_SIGNATURE_RELIABILITY = 2.0
-"""|signature|^2 over its expected squared seed noise [1] below which the design cannot resolve the effect (less
-than half of the measured signature is signal): a change that only decorrelates the DEM trajectory (chaos)
-gives ~1, whatever its size."""
-
-
-RELIABILITY_TARGET = 4.0
-"""Signature reliability [1] below which step 2 measures a candidate's signature on more seeds: of a seed-mean
-signature with reliability R a fraction (R - 1) / R of the power is signal, so its direction is off the true one by
-cos^2 = (R - 1) / R (R = 2: 45 degrees, 4: 30 degrees), and doubling its seeds takes R to 2 R - 1."""
-
-
-def seed_mean_noise(deviations: np.ndarray) -> float:
-    """tr Cov(m) [the signature's units squared] of a seed-mean signature m from its K >= 2 seeds' deviations d_s (rows,
-    or one projection per seed): sum_s |d_s|^2 / (K (K - 1))."""
-    k = len(deviations)
-    return float(np.sum(deviations ** 2)) / (k * (k - 1))
-
-
-def signature_reliability(projected_signature: np.ndarray, projected_deviations: np.ndarray | None) -> float:
-    """R = |m|^2 / tr Cov(m) [1] of a seed-mean signature m from the K seeds' deviations d_s (rows, whitened and
-    projected like m; :func:`seed_mean_noise`). R ~ 1 when m is seed noise only; inf without deviations."""
-    if projected_deviations is None or len(projected_deviations) < 2:
-        return math.inf
-    noise = seed_mean_noise(projected_deviations)
-    return float(projected_signature @ projected_signature) / noise if noise > 0 else math.inf
-
-
-def signature_alignment(projected_signature: np.ndarray, projected_residual: np.ndarray,
-                        projected_deviations: np.ndarray | None, sided: int = 0) -> dict:
-    """Is a seed-mean signature m aligned with this residual z beyond what its own seed noise gives?
-    t = m . z / sqrt(z^T Cov(m) z), Cov(m) = sum_s d_s d_s^T / (K (K - 1)) from the K seeds' deviations d_s,
-    Student t with K - 1 dof (its p-value one-sided towards ``sided`` = +1 / -1, two-sided for 0). The
-    signature seeds are disjoint from the data's and the model's, so under "m is seed noise only" m . z has
-    mean 0 and that variance whatever z is: a large residual matched by a noisy signature whose signal part
-    it follows passes, one it matches only by the noise's chance alignment does not."""
-    if projected_deviations is None or len(projected_deviations) < 2:
-        return {"t": math.inf, "p": 0.0}
-    k = len(projected_deviations)
-    variance = seed_mean_noise(projected_deviations @ projected_residual)
-    if variance <= 0.0:
-        return {"t": math.inf, "p": 0.0}
-    t = float(projected_signature @ projected_residual) / math.sqrt(variance)
-    law = stats.t(k - 1)
-    return {"t": t, "p": float(2.0 * law.sf(abs(t))) if sided == 0 else float(law.sf(sided * t))}
-
-
-def block_shrinkage(candidate: Candidate, whiten: Whitener) -> np.ndarray:
-    """Per-block factors w_b [1] of a candidate's seed-mean signature m: w_b = max(0, 1 - tr Cov(m_b) / |m_b|^2), each
-    block whitened, tr Cov(m_b) from the K seeds' deviations (:func:`seed_mean_noise`): the positive-part James-Stein estimate of the share of the block's measured change
-    that is the effect's and not seed noise (the Wiener filter E[s_true | m] with a per-block prior of the size the
-    block shows beyond its noise). A block in which the effect only decorrelates the DEM trajectory (rolling
-    resistance in a compression to 30 %, bond plasticity's yield far from the broken-bond curve) gets ~0: it would add
-    seed noise to the test direction, and none of the effect's signal. All ones without deviations."""
-    if candidate.seed_deviations is None or len(candidate.seed_deviations) < 2:
-        return np.ones(len(candidate.signature))
-    factors = []
-    for index, change in enumerate(candidate.signature):
-        power = float(np.sum(whiten.block(index, change) ** 2))
-        noise = seed_mean_noise(np.vstack([whiten.block(index, seed[index]) for seed in candidate.seed_deviations]))
-        factors.append(max(0.0, 1.0 - noise / power) if power > 0.0 else 0.0)
-    return np.array(factors)
-
-
-def scaled_blocks(per_block: Sequence[np.ndarray], factors: np.ndarray) -> list[np.ndarray]:
-    """Each block's vector times its factor."""
-    return [w * np.asarray(v, float) for w, v in zip(factors, per_block)]
-
-
-def shrunk(candidate: Candidate, factors: np.ndarray) -> Candidate:
-    """``candidate`` with its signature and seed deviations scaled block by block by ``factors`` (:func:`block_shrinkage`)."""
-    return dataclasses.replace(candidate, signature=scaled_blocks(candidate.signature, factors),
-                               seed_deviations=None if candidate.seed_deviations is None else
-                               [scaled_blocks(seed, factors) for seed in candidate.seed_deviations])
-
-
 def orthonormal_basis(matrix: np.ndarray, rtol: float = 1e-8) -> np.ndarray:
     """Orthonormal basis (N, rank) of the column span of ``matrix`` (SVD, dropping singular values < rtol*max)."""
     if matrix.size == 0 or matrix.shape[1] == 0:
@@ -341,18 +252,6 @@ def drop_p_value(drop: float, bounds: tuple[float, float]) -> float:
     return 0.5 * p if one_sided else p
 
 
-def _split(vector: np.ndarray, blocks: Sequence[Block]) -> list[np.ndarray]:
-    out, start = [], 0
-    for block in blocks:
-        out.append(vector[start:start + block.n])
-        start += block.n
-    return out
-
-
-def _stack(per_block: Sequence[np.ndarray]) -> np.ndarray:
-    return np.concatenate([np.asarray(v, float) for v in per_block]) if per_block else np.zeros(0)
-
-
 class NoiseEstimate:
     """The variance of a linear statistic u . z of the whitened residual z, from the noise terms actually observed.
 
@@ -364,7 +263,7 @@ class NoiseEstimate:
 
     def __init__(self, whiten: Whitener, blocks: Sequence[Block], terms: Sequence[VarianceTerm] | None):
         self.terms = list(terms or [])
-        self.rows = [np.vstack([whiten(_split(row, blocks)) for row in term.rows]) for term in self.terms]
+        self.rows = [np.vstack([whiten(split_blocks(row, blocks)) for row in term.rows]) for term in self.terms]
         self.dofs = np.array([term.dof for term in self.terms], float)
 
     def variance(self, u: np.ndarray) -> tuple[float, float]:
@@ -389,17 +288,6 @@ class NoiseEstimate:
         law = stats.norm if not math.isfinite(dof) else stats.t(max(dof, 1.0))
         p = float(2.0 * law.sf(abs(t))) if sided == 0 else float(law.sf(sided * t))
         return {"t": t, "dof": dof, "p": p}
-
-
-def fitted_signature_term(candidate: Candidate, coefficient: float) -> VarianceTerm | None:
-    """The noise a fitted candidate leaves in the residual (step 7): its signature is a mean over K signature seeds,
-    s = s_true + e, so with the effect really present at coefficient a the residual carries a s_true, and what fitting
-    s leaves of it, a (s_true - s) = -a e, is the signature's seed noise times a (K - 1 dof; None without seeds).
-    It is independent of the data's and the model seeds' noise (other specimens, other seeds)."""
-    if candidate.seed_deviations is None or len(candidate.seed_deviations) < 2 or coefficient == 0.0:
-        return None
-    stacked = np.vstack([_stack(deviation) for deviation in candidate.seed_deviations])
-    return mean_deviation_term(coefficient * stacked, f"signature of {candidate.name}: {stacked.shape[0]} seeds x {coefficient:.3g}")
 
 
 def residual_segments(blocks: Sequence[Block], whiten: Whitener, basis: np.ndarray, z: np.ndarray,
@@ -436,7 +324,7 @@ def residual_segments(blocks: Sequence[Block], whiten: Whitener, basis: np.ndarr
 
 def _column_matrix(columns: dict[str, list[np.ndarray]], names: Sequence[str], n_points: int) -> np.ndarray:
     """(n_points, len(names)) matrix of the stacked, unwhitened per-block columns ``columns[name]``."""
-    return np.column_stack([_stack(columns[name]) for name in names]) if names else np.zeros((n_points, 0))
+    return np.column_stack([stack_blocks(columns[name]) for name in names]) if names else np.zeros((n_points, 0))
 
 
 def segment_fits(verdict: dict, blocks: Sequence[Block], retuned: Sequence[np.ndarray],
@@ -497,13 +385,13 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     p_misfit = segments_base[0]["p_corrected"] if segments_base else 1.0
 
     # The residual after re-tuning the base parameters alone, back in raw units, for "where it fails".
-    raw_r = _stack(raw.residual)
+    raw_r = stack_blocks(raw.residual)
     jb_raw = _column_matrix(raw.base_columns, base_names, n_points)
     delta_base = np.linalg.lstsq(jb, z, rcond=None)[0] if base_names else np.zeros(0)
     retuned_raw = raw_r - jb_raw @ delta_base
     errors_now = regime_errors(raw.blocks, raw.residual)
     error_now, error_all_now = overall_error(raw.blocks, raw.residual), overall_error(raw.blocks, raw.residual, observables=True)
-    errors_retuned = regime_errors(raw.blocks, _split(retuned_raw, raw.blocks))
+    errors_retuned = regime_errors(raw.blocks, split_blocks(retuned_raw, raw.blocks))
 
     # each signature's estimate (step 2: blocks of seed noise shrunk away) chooses the test direction and sizes the
     # candidate; whether the design resolves it at all is asked of the signature as measured
@@ -521,10 +409,10 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         drop = working_drop * float(ps @ ps) / variance if variance > 0 else 0.0
         p = test["p"] if drop > 0 else 1.0
         # joint least squares of base parameters and the candidate, at the bounded coefficient
-        s_raw = _stack(scaled_blocks(raw.signatures[cand.name], factors[cand.name]))
+        s_raw = stack_blocks(scaled_blocks(raw.signatures[cand.name], factors[cand.name]))
         delta = np.linalg.lstsq(jb, z - a * s, rcond=None)[0] if base_names else np.zeros(0)
         fitted_raw = raw_r - a * s_raw - jb_raw @ delta
-        errors_after = regime_errors(raw.blocks, _split(fitted_raw, raw.blocks))
+        errors_after = regime_errors(raw.blocks, split_blocks(fitted_raw, raw.blocks))
         absorbed = 1.0 - float(ps @ ps) / float(s @ s) if float(s @ s) > 0 else 1.0
         ps_measured = project_out(basis, whiten(measured.signature))
         deviations = (None if measured.seed_deviations is None
@@ -547,9 +435,9 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             "signature_aligned": bool(aligned), "structural": cand.structural, "resolvable": bool(resolvable),
             "signature_block_weights": {f"{b.test_id}.{b.quantity}": float(w) for b, w in zip(blocks, factors[cand.name])},
             "expected_error_before": error_now,
-            "expected_error_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks)),
+            "expected_error_after": overall_error(raw.blocks, split_blocks(fitted_raw, raw.blocks)),
             "expected_error_all_before": error_all_now,
-            "expected_error_all_after": overall_error(raw.blocks, _split(fitted_raw, raw.blocks), observables=True),
+            "expected_error_all_after": overall_error(raw.blocks, split_blocks(fitted_raw, raw.blocks), observables=True),
             **{f"fixes_{key}": names for key, names in fixes.items()},
             **{f"error_after_by_{key[:-1]}": {name: e["relative_rms"] for name, e in errors_after[key].items()}
                for key in CANDIDATE_TABLES},
@@ -591,8 +479,8 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     verdict = decide(rows, groups, segments_base, segments_after, guard_alpha, designs_present)
     verdict["text"] += sizing_note(verdict, rows) + encompassing_note(verdict, rows) + complete_note(verdict, rows)
     if verdict["kind"] == "unexplained":
-        retuned = _stack(residual) - _column_matrix(base_columns, base_names, n_points) @ delta_base
-        fits = segment_fits(verdict, blocks, _split(retuned, blocks), candidates)
+        retuned = stack_blocks(residual) - _column_matrix(base_columns, base_names, n_points) @ delta_base
+        fits = segment_fits(verdict, blocks, split_blocks(retuned, blocks), candidates)
         verdict["candidates_on_segment"] = fits
         candidate, note = leftover_candidate(verdict, rows), ""
         if candidate is not None and signature_trusted(candidate):
@@ -716,47 +604,6 @@ def coefficient_bounds(effect) -> tuple[float, float]:
     return (min(a, b), max(a, b))
 
 
-LOG_FLOOR_FRACTION = 0.1
-"""The floor s0 [1 of a block's scale, max |measured|] of the statistics' log transform g(v) = asinh(v / (2 s0)):
-g ~ ln(v / s0) (relative errors) where |v| >> s0, linear (absolute errors of 1 / (2 s0)) near zero stress.
-
-The replicates' mean of g carries their measurement noise through g's curvature (Jensen: a bias g''(v) sigma^2 / 2
-that the noise-free model does not share), and where the values are small (unloading, the elastic start of a test
-that densifies to 15x its yield stress) that noise is as large as they are: the floor sits above it. With the
-hidden-effect benchmark's noise of 2 % of the scale the bias is a third of a point's standard error at a floor of
-2 %, near a tenth at 10 % (``tests/test_diagnose.py``; the false alarms it raised: benchmarks/README.md, "Diagnosis")."""
-
-
-def log_transform(values, floor: float) -> np.ndarray:
-    """g(v) = asinh(v / (2 s0)) [1] of values v [unit] with floor s0 [unit]: ln(v / s0) for v >> s0, odd and finite at 0."""
-    return np.arcsinh(np.asarray(values, float) / (2.0 * floor))
-
-
-def log_floor(block: Block) -> float:
-    """The floor s0 [unit of the block] of :func:`log_transform`: ``LOG_FLOOR_FRACTION`` of the block's scale."""
-    return LOG_FLOOR_FRACTION * block.scale if block.scale > 0 else 1.0
-
-
-def log_block(block: Block) -> Block:
-    """The block in log units for the statistics (:func:`log_transform`, floor :func:`log_floor`): the measured value is
-    the mean of the replicates' g (a geometric mean), their deviations are taken in g, and the working sigma and a
-    stated ``data_sigma`` map through dg/dv = 1 / sqrt(v^2 + 4 s0^2) (relative errors [1]); ``scale`` becomes 1.
-    The specimen scatter of the 300-particle CI model is multiplicative (one seed 2-4x stiffer than another),
-    which g turns roughly additive and symmetric."""
-    floor = log_floor(block)
-    slope = 1.0 / np.sqrt(np.asarray(block.measured, float) ** 2 + 4.0 * floor ** 2)
-    if block.replicate_deviations is not None:
-        specimens = log_transform(block.measured + np.asarray(block.replicate_deviations, float), floor)
-        measured = specimens.mean(axis=0)
-        deviations = specimens - measured
-    else:
-        measured, deviations = log_transform(block.measured, floor), None
-    return dataclasses.replace(block, measured=measured, sigma=np.asarray(block.sigma, float) * slope, scale=1.0,
-                               replicate_deviations=deviations,
-                               data_sigma=None if block.data_sigma is None else np.asarray(block.data_sigma, float) * slope,
-                               noise_source=f"{block.noise_source}; statistics on asinh(v / {2.0 * floor:.3g})")
-
-
 DEFAULT_MODEL_SEEDS = 4
 """Structure realisations of the model [1]: their scatter is measured, not assumed (>= 2 to estimate it)."""
 
@@ -796,7 +643,7 @@ def noise_terms(blocks: Sequence[Block], model_per_seed: Sequence[list[np.ndarra
         spec[:, offsets[k]:offsets[k + 1]] = specimen
         specimen_terms.append(VarianceTerm(spec, dof, f"model seed taken as one specimen like {source}"))
     if model_per_seed is not None and len(model_per_seed) >= 2:
-        stacked = np.vstack([_stack(p) for p in model_per_seed])
+        stacked = np.vstack([stack_blocks(p) for p in model_per_seed])
         term = mean_deviation_term(stacked - stacked.mean(axis=0), f"model: {len(model_per_seed)} structure seeds")
         terms.append(term)
     else:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Sequence
 
 import numpy as np
 from scipy.linalg import cho_factor, solve_triangular
@@ -99,6 +100,20 @@ class Whitener:
         if not columns:
             return np.zeros((sum(self.sizes), 0))
         return np.column_stack([self(column) for column in columns])
+
+
+def split_blocks(vector: np.ndarray, blocks: Sequence[Block]) -> list[np.ndarray]:
+    """``vector`` cut into the blocks' lengths, in order."""
+    out, start = [], 0
+    for block in blocks:
+        out.append(vector[start:start + block.n])
+        start += block.n
+    return out
+
+
+def stack_blocks(per_block: Sequence[np.ndarray]) -> np.ndarray:
+    """One vector of the blocks' vectors end to end (:func:`split_blocks` undone)."""
+    return np.concatenate([np.asarray(v, float) for v in per_block]) if per_block else np.zeros(0)
 
 
 def path_coordinate(strain) -> np.ndarray:

@@ -462,8 +462,8 @@ def outside_signature(scene, executor, folder: Path, hidden: dict, observed: tup
     (:func:`aerowarp.fit.diagnose.noise_terms`). Measured so, a shift that the specimens' correlated scatter
     makes ambiguous weighs less than in a sum of squares over the data's own 2 % noise."""
     from .compare import load_targets, predictions, run_scenes, scenes_for_targets
-    from .diagnose import (NoiseEstimate, base_variants, log_block, log_floor, log_transform, noise_terms, orthonormal_basis,
-                           residual_segments, signature_seeds_of)
+    from .diagnose import NoiseEstimate, base_variants, noise_terms, orthonormal_basis, residual_segments, signature_seeds_of
+    from .log_scale import log_block, log_floor, log_transform
     from .residuals import Whitener
     case = Case(-1, None, 0.0, data_seed=999)
     targets = load_targets(write_dataset(folder / "outside_reference", case, scene, executor, replicates=replicates,

@@ -1,0 +1,50 @@
+"""The diagnosis's log scale: statistics on asinh(v / (2 s0)), relative errors away from zero, absolute near it."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .residuals import Block
+
+
+LOG_FLOOR_FRACTION = 0.1
+"""The floor s0 [1 of a block's scale, max |measured|] of the statistics' log transform g(v) = asinh(v / (2 s0)):
+g ~ ln(v / s0) (relative errors) where |v| >> s0, linear (absolute errors of 1 / (2 s0)) near zero stress.
+
+The replicates' mean of g carries their measurement noise through g's curvature (Jensen: a bias g''(v) sigma^2 / 2
+that the noise-free model does not share), and where the values are small (unloading, the elastic start of a test
+that densifies to 15x its yield stress) that noise is as large as they are: the floor sits above it. With the
+hidden-effect benchmark's noise of 2 % of the scale the bias is a third of a point's standard error at a floor of
+2 %, near a tenth at 10 % (``tests/test_diagnose.py``; the false alarms it raised: benchmarks/README.md, "Diagnosis")."""
+
+
+def log_transform(values, floor: float) -> np.ndarray:
+    """g(v) = asinh(v / (2 s0)) [1] of values v [unit] with floor s0 [unit]: ln(v / s0) for v >> s0, odd and finite at 0."""
+    return np.arcsinh(np.asarray(values, float) / (2.0 * floor))
+
+
+def log_floor(block: Block) -> float:
+    """The floor s0 [unit of the block] of :func:`log_transform`: ``LOG_FLOOR_FRACTION`` of the block's scale."""
+    return LOG_FLOOR_FRACTION * block.scale if block.scale > 0 else 1.0
+
+
+def log_block(block: Block) -> Block:
+    """The block in log units for the statistics (:func:`log_transform`, floor :func:`log_floor`): the measured value is
+    the mean of the replicates' g (a geometric mean), their deviations are taken in g, and the working sigma and a
+    stated ``data_sigma`` map through dg/dv = 1 / sqrt(v^2 + 4 s0^2) (relative errors [1]); ``scale`` becomes 1.
+    The specimen scatter of the 300-particle CI model is multiplicative (one seed 2-4x stiffer than another),
+    which g turns roughly additive and symmetric."""
+    floor = log_floor(block)
+    slope = 1.0 / np.sqrt(np.asarray(block.measured, float) ** 2 + 4.0 * floor ** 2)
+    if block.replicate_deviations is not None:
+        specimens = log_transform(block.measured + np.asarray(block.replicate_deviations, float), floor)
+        measured = specimens.mean(axis=0)
+        deviations = specimens - measured
+    else:
+        measured, deviations = log_transform(block.measured, floor), None
+    return dataclasses.replace(block, measured=measured, sigma=np.asarray(block.sigma, float) * slope, scale=1.0,
+                               replicate_deviations=deviations,
+                               data_sigma=None if block.data_sigma is None else np.asarray(block.data_sigma, float) * slope,
+                               noise_source=f"{block.noise_source}; statistics on asinh(v / {2.0 * floor:.3g})")
