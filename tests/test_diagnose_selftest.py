@@ -23,7 +23,7 @@ from aerowarp.fit.signatures import RELIABILITY_TARGET
 from aerowarp.fit.executor import Executor
 from aerowarp.fit.selftest import (LUBRICATED_PLATENS, OUTSIDE, SHEAR_WEAK_BONDS, UNIFORM_PARTICLES, hidden_overrides,
                                    make_cases, model_scene, model_table, outside_signature, outside_registered, right_regimes,
-                                   run_selftest, summarize)
+                                   relative_drop, run_selftest, summarize)
 from aerowarp.scene import read_scene_table
 
 
@@ -48,10 +48,29 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
                    for name, count in case["signature_seeds"].items() if count == 2)
     summary = summarize(cases)
     assert set(summary) >= {"top1_accuracy", "top1_accuracy_resolvable", "median_error_drop",
-                            "median_error_drop_with_observables", "median_systematic_error_drop", "within_noise_after_add_effect",
+                            "median_error_drop_with_observables", "median_systematic_error_drop",
+                            "median_systematic_error_drop_with_observables", "within_noise_after_add_effect",
                             "false_positive_rate", "outside"}
     assert all(c["noise_level"] > 0 for c in cases if "error_after" in c)
     assert all(c["systematic_error_after"] <= c["error_after"] for c in cases if "error_after" in c)
+
+
+def test_an_error_drop_is_the_share_removed_and_none_where_nothing_was_left_to_remove():
+    """The error beyond the noise can be 0 before add-effect (a bond plasticity whose evidence lies in the broken
+    bonds, its stress error already within the noise): no share of it can be removed, so the median skips it."""
+    assert relative_drop(0.2, 0.05) == pytest.approx(0.75)
+    assert relative_drop(0.02, 0.05) == pytest.approx(-1.5)
+    assert relative_drop(0.0, 0.04) is None
+    cases = [{"hidden": "cryogenic_bonds", "correct": True, "error_drop": 0.5, "error_drop_with_observables": 0.4,
+              "systematic_error_drop": 0.9, "systematic_error_drop_with_observables": 0.8, "error_after": 0.03,
+              "noise_level": 0.04},
+             {"hidden": "bond_plasticity", "correct": True, "error_drop": -0.8, "error_drop_with_observables": 0.1,
+              "systematic_error_drop": None, "systematic_error_drop_with_observables": 0.6, "error_after": 0.05,
+              "noise_level": 0.03}]
+    summary = summarize(cases)
+    assert summary["median_systematic_error_drop"] == pytest.approx(0.9)
+    assert summary["median_systematic_error_drop_with_observables"] == pytest.approx(0.7)
+    assert summary["median_error_drop"] == pytest.approx(-0.15)
 
 
 @pytest.mark.slow
@@ -188,7 +207,7 @@ def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_n
         def noise_level(self):
             return 0.03
 
-        def systematic_error(self):
+        def systematic_error(self, observables=False):
             return 0.04
 
     before, after = Compared(), Compared()

@@ -380,6 +380,11 @@ def naming_rate_at_power(detection_limits: dict[str, float], draws: int = 2000) 
     return {name: float(np.mean(values)) for name, values in named.items()}
 
 
+def relative_drop(before: float, after: float) -> float | None:
+    """1 - after / before [1]: the share of an error that add-effect removed; None where there was none to remove."""
+    return 1.0 - after / before if before > 0 else None
+
+
 def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
              replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None,
              design: tuple[dict, ...] = DESIGN, paired: bool = False) -> dict:
@@ -432,13 +437,14 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
         outcome = add_effect(scene, named, targets, executor, start=row["expected_strength"], model_seeds=model_seeds,
                              expected_error_drop=expected_error_drop(row))
         out["error_before"], out["error_after"] = outcome.before.error(), outcome.after.error()
-        out["error_drop"] = 1.0 - out["error_after"] / out["error_before"] if out["error_before"] > 0 else 0.0
+        out["error_drop"] = relative_drop(out["error_before"], out["error_after"]) or 0.0
         before_all, after_all = outcome.before.error(observables=True), outcome.after.error(observables=True)
-        out["error_drop_with_observables"] = 1.0 - after_all / before_all if before_all > 0 else 0.0
+        out["error_drop_with_observables"] = relative_drop(before_all, after_all) or 0.0
         out["noise_level"] = outcome.after.noise_level()
         out["systematic_error_before"], out["systematic_error_after"] = outcome.before.systematic_error(), outcome.after.systematic_error()
-        out["systematic_error_drop"] = (1.0 - out["systematic_error_after"] / out["systematic_error_before"]
-                                        if out["systematic_error_before"] > 0 else None)
+        out["systematic_error_drop"] = relative_drop(out["systematic_error_before"], out["systematic_error_after"])
+        out["systematic_error_drop_with_observables"] = relative_drop(outcome.before.systematic_error(observables=True),
+                                                                      outcome.after.systematic_error(observables=True))
         out["fitted_strength"] = outcome.strength
         out["expected_error_drop"] = outcome.expected_error_drop
         if case.effect in OUTSIDE_MECHANISMS:   # the user's next turn of the loop: diagnose the scene with the effect added
@@ -535,6 +541,8 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
     drops = [r["error_drop"] for r in named]
     drops_all = [r["error_drop_with_observables"] for r in named]
     drops_systematic = [r["systematic_error_drop"] for r in named if r.get("systematic_error_drop") is not None]
+    drops_systematic_all = [r["systematic_error_drop_with_observables"] for r in named
+                            if r.get("systematic_error_drop_with_observables") is not None]
     resolvable = [r for r in effect_cases if r["hidden"] not in r.get("not_resolvable", [])]
     traced = [r for r in effect_cases if "detectable" in r]
     detectable = [r for r in traced if r["detectable"]]
@@ -557,6 +565,7 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
         "median_error_drop": float(np.median(drops)) if drops else None,
         "median_error_drop_with_observables": float(np.median(drops_all)) if drops_all else None,
         "median_systematic_error_drop": float(np.median(drops_systematic)) if drops_systematic else None,
+        "median_systematic_error_drop_with_observables": float(np.median(drops_systematic_all)) if drops_systematic_all else None,
         "within_noise_after_add_effect": float(np.mean([r["error_after"] <= r["noise_level"] for r in named])) if named else None,
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
         "top1_accuracy_detectable": float(np.mean([r["correct"] for r in detectable])) if detectable else None,
