@@ -3,7 +3,7 @@
 Method (linear, with common random numbers):
 
 0. the statistics run on g(v) = asinh(v / (2 s0)) of every compared value v (stress [Pa], a feature),
-   s0 = 10 % of the block's scale (:func:`~aerowarp.fit.log_scale.log_block`, :data:`~aerowarp.fit.log_scale.LOG_FLOOR_FRACTION`): g ~ ln v, so a residual is a
+   s0 = 10 % of the block's scale (:mod:`aerowarp.fit.log_scale`): g ~ ln v, so a residual is a
    relative error [1] (positive: measured above the model) and the multiplicative seed scatter of a small specimen
    becomes roughly additive and symmetric, while measurement noise of a few per cent of the scale, where it is
    as large as the values, stays in g's linear range; replicates and model seeds are averaged in g (geometric means),
@@ -23,14 +23,15 @@ Method (linear, with common random numbers):
    (step 4) is below ``RELIABILITY_TARGET`` is measured again on further seeds, disjoint from both, and
    averaged over all its seeds: which ones is decided from the model's runs alone, never from the residual.
    Each block (test and quantity) of a signature is then shrunk by its positive-part James-Stein factor
-   (:func:`~aerowarp.fit.signatures.block_shrinkage`): a test in which the effect only decorrelates the trajectory would add its seed
-   noise, and none of the effect's signal, to the direction the candidate is tested and sized along. Whether
+   (:mod:`aerowarp.fit.signatures`, ``block_shrinkage``): a test in which the effect only decorrelates the
+   trajectory would add its seed noise, and none of the effect's signal, to the direction the candidate is tested
+   and sized along. Whether
    the design resolves a candidate at all (step 4) is asked of its signature as measured;
 3. what re-tuning the base parameters could absorb is projected out: P = I - Q Q^T with Q an
    orthonormal basis of span(J_b);
 4. a candidate is *resolvable* when its projected signature is larger than its own seed noise
-   (:func:`~aerowarp.fit.signatures.signature_reliability` >= ``MIN_SIGNATURE_RELIABILITY``), or when the residual follows it further than
-   that noise could (:func:`~aerowarp.fit.signatures.signature_alignment`: u . z against z^T Cov(u) z, Student t on the signature seeds,
+   (``signature_reliability`` >= ``MIN_SIGNATURE_RELIABILITY``), or when the residual follows it further than
+   that noise could (``signature_alignment``: u . z against z^T Cov(u) z, Student t on the signature seeds,
    Bonferroni over the candidates): a change that only decorrelates the DEM trajectory has a seed-mean signature
    of pure noise, which a large residual can match by chance, so an unresolvable candidate is reported but never
    named, while a real effect measured with more seed noise than signal (bond plasticity in a load-bearing

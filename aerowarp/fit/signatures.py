@@ -84,8 +84,8 @@ def signature_alignment(projected_signature: np.ndarray, projected_residual: np.
 
 def block_shrinkage(candidate: Candidate, whiten: Whitener) -> np.ndarray:
     """Per-block factors w_b [1] of a candidate's seed-mean signature m: w_b = max(0, 1 - tr Cov(m_b) / |m_b|^2), each
-    block whitened, tr Cov(m_b) from the K seeds' deviations (:func:`seed_mean_noise`): the positive-part James-Stein estimate of the share of the block's measured change
-    that is the effect's and not seed noise (the Wiener filter E[s_true | m] with a per-block prior of the size the
+    block whitened, tr Cov(m_b) from the K seeds' deviations (:func:`seed_mean_noise`): the positive-part James-Stein
+    estimate of the share of the block's measured change that is the effect's and not seed noise (the Wiener filter E[s_true | m] with a per-block prior of the size the
     block shows beyond its noise). A block in which the effect only decorrelates the DEM trajectory (rolling
     resistance in a compression to 30 %, bond plasticity's yield far from the broken-bond curve) gets ~0: it would add
     seed noise to the test direction, and none of the effect's signal. All ones without deviations."""

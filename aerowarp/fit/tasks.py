@@ -68,6 +68,12 @@ def simulation_job(scene: Scene, label: str = "", task: Callable | None = None) 
     return Job(key=key, payload={"scene": raw, "source": scene.source}, label=label)
 
 
+def simulated(payload: Mapping[str, Any]):
+    """The :class:`~aerowarp.result.Result` of the payload's scene, validated again where it runs."""
+    from ..api import simulate
+    return simulate(parse_scene(payload["scene"], payload["source"]), progress=False)
+
+
 def simulate_run(payload: Mapping[str, Any]) -> dict[str, Any]:
     """Simulate one scene: ``{"summary": {...}, "curve": {"strain": [...], "stress_pa": [...]}}``.
 
@@ -75,10 +81,7 @@ def simulate_run(payload: Mapping[str, Any]) -> dict[str, Any]:
     run's scalar results (``modulus_pa`` [Pa], ``stress_at_40_pa`` [Pa], ``stress_at_77_pa`` [Pa],
     ``strength_pa`` [Pa], ...); the curve is engineering strain [1] and stress [Pa], compression positive.
     """
-    from ..api import simulate
-
-    scene = parse_scene(payload["scene"], payload["source"])
-    result = simulate(scene, progress=False)
+    result = simulated(payload)
     curve = {name: np.asarray(result.curve[name], dtype=float).tolist() for name in CURVE_COLUMNS}
     return {"summary": jsonable(result.summary, keep_nan=True), "curve": curve}
 
@@ -87,10 +90,7 @@ def simulate_record(payload: Mapping[str, Any]) -> dict[str, Any]:
     """One simulation as a JSON-ready record: every curve column, the summary and the event counts
     ``{"curve": {column: [...]}, "summary": {...}, "event_counts": {kind: count}}`` (payload as
     :func:`simulate_run`'s)."""
-    from ..api import simulate
-
-    scene = parse_scene(payload["scene"], payload["source"])
-    result = simulate(scene, progress=False)
+    result = simulated(payload)
     curve = {name: np.asarray(values, dtype=float).tolist() for name, values in result.curve.items()}
     counts = Counter(str(event.get("kind")) for event in result.events)
     return {"curve": curve, "summary": jsonable(result.summary, keep_nan=True), "event_counts": dict(counts)}
