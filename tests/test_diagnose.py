@@ -3,14 +3,16 @@
 import numpy as np
 import pytest
 
-from aerowarp.fit.diagnose import (REFINE_MIN_RELIABILITY, NoiseEstimate, bounded_coefficient, complete_first, drop_p_value,
-                                   encompassing_first, format_report, linear_diagnosis, needs_refinement, orthonormal_basis,
-                                   project_out, refine_best_candidate)
+from aerowarp.fit.diagnose import (LEFTOVER_RELIABILITY_TARGET, REFINE_MIN_RELIABILITY, NoiseEstimate, bounded_coefficient,
+                                   complete_first, drop_p_value, encompassing_first, format_report, linear_diagnosis,
+                                   measure_leftover_again, needs_refinement, orthonormal_basis, project_out,
+                                   refine_best_candidate)
 from aerowarp.fit.error_measures import overall_error, regime_errors
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term
 from aerowarp.fit.signatures import (MIN_SIGNATURE_RELIABILITY, RELIABILITY_TARGET, Candidate, block_shrinkage,
-                                     fitted_signature_term, shrunk, signature_alignment, signature_reliability)
+                                     fitted_signature_term, seeds_for_reliability, shrunk, signature_alignment,
+                                     signature_reliability)
 from aerowarp.fit.verdict import (ambiguity_groups, complete_note, decide, drop_difference_sd, encompassing_note, loading_note,
                                   missing_designs, reach_note, same_effect_leftover, segment_fit, sizing_note,
                                   unresolvable_advice)
@@ -586,6 +588,58 @@ def test_a_candidate_fitted_at_a_few_per_cent_of_its_probe_strength_is_not_named
     assert "threshold matches the residual only at 0.021 probe strengths" in report["verdict"]["text"]
 
 
+@pytest.mark.parametrize("seed", [81, 97])
+def test_a_leftover_too_noisy_to_size_is_measured_on_more_seeds_and_then_named(seed):
+    """The structural case above, on other draws (unexplained: its signature, R < 10 on 8 seeds, is not trusted to
+    size its leftover) is measured on as many more seeds as take R to 15 by the 1 / K law, at most 3 times its
+    seeds: past 10 the leftover names it. A verdict without an untrusted leftover, or a diagnosis given no more
+    seeds, measures nothing again."""
+    level = np.where(LABELS == "plateau", 1.0, 0.0)
+    weighted = [Block(t, "stress_pa", "curve", X, X, np.ones_like(X), s * np.ones_like(X), 0.05, LABELS, 10.0)
+                for t, s in (("a", 0.3), ("b", 1.0))]
+    rng = np.random.default_rng(seed)
+    residual = [0.06 * noise(rng) + 3.0 * level, 0.2 * noise(rng) + 4.8 * level]
+
+    def level_on(seeds):
+        mean, deviations = _seed_signature(rng, [3.0 * level, 3.0 * level], seeds=seeds, scale=1.5)
+        return Candidate("level", mean, seed_deviations=deviations, structural=True)
+
+    def linear(candidates):
+        return linear_diagnosis(weighted, residual, BASE, candidates)
+
+    def refine(report, candidates):
+        return refine_best_candidate(report, candidates, linear, lambda name, a: None)
+
+    candidates = [level_on(8), CANDIDATES[0]]
+    first = linear(candidates)
+    reliability = first["candidates"][0]["signature_reliability"]
+    assert first["verdict"]["kind"] == "unexplained" and first["verdict"]["untrusted_leftover"] == "level"
+    asked = []
+    again = measure_leftover_again(first, candidates, linear, refine,
+                                   lambda name, count: asked.append((name, count)) or level_on(8 + count))
+    assert asked == [("level", seeds_for_reliability(8, reliability, LEFTOVER_RELIABILITY_TARGET, 16))]
+    seeds = 8 + asked[0][1]
+    assert again["verdict"]["kind"] == "effect" and again["verdict"]["effect"] == "level"
+    assert again["candidates"][0]["signature_reliability"] >= REFINE_MIN_RELIABILITY > reliability
+    assert again["leftover_measured_again"] == {"effect": "level", "signature_seeds": seeds, "verdict_before": first["verdict"]["text"]}
+    assert f"measured on {seeds} seeds" in again["verdict"]["text"]
+    assert f"re-checked: level measured on {seeds} seeds" in format_report(again)
+    assert measure_leftover_again(first, candidates, linear, refine, None)["leftover_measured_again"] == {}
+    named = linear([Candidate("level", candidates[0].signature, seed_deviations=candidates[0].seed_deviations), CANDIDATES[0]])
+    assert "untrusted_leftover" not in named["verdict"]
+    assert measure_leftover_again(named, candidates, linear, refine, asked.append)["leftover_measured_again"] == {}
+    assert len(asked) == 1
+
+
+def test_the_seeds_a_signature_needs_follow_the_one_over_k_law_of_its_noise():
+    """R - 1 is signal over noise power and a seed mean's noise power falls as 1 / K: R 5 on 8 seeds reaches 15 on
+    8 * 14 / 4 = 28 seeds (20 more); none are needed at the target, and a signature of noise alone gets the most."""
+    assert seeds_for_reliability(8, 5.0, 15.0, 100) == 20
+    assert seeds_for_reliability(8, 5.0, 15.0, 16) == 16
+    assert seeds_for_reliability(8, 15.0, 15.0, 16) == 0
+    assert seeds_for_reliability(8, 0.9, 15.0, 16) == 16
+
+
 def test_an_unexplained_verdict_is_rechecked_with_the_signature_measured_where_the_candidate_was_fitted():
     """A candidate whose response is not linear in its strength (f(a) = a d1 + a^2 d2): its secant at the probe
     (d1 + d2) has the wrong shape for data at a = 2, so the first-order verdict leaves a residual "unexplained";
@@ -670,3 +724,24 @@ def test_the_spread_of_two_candidates_t2_drops_is_what_the_noise_gives_and_sets_
     assert ambiguity_groups(close, 4.0)[0]["effects"] == ["granular", "close_dead_ends"]
     apart = [row("prune", 20.0, a), row("plasticity", 8.6, b)]
     assert [g["effects"] for g in ambiguity_groups(apart, 4.0)] == [["prune"], ["plasticity"]]
+
+
+def test_two_candidates_at_an_angle_that_explain_the_same_residual_and_neither_survives_the_other_are_ambiguous():
+    """Drops 5.3^2 and 4.7^2 at cosine 0.2: not the same direction, so they are grouped only where neither stays
+    significant once the other is fitted; where one does, the data tell them apart."""
+    a, b = np.array([1.0, 0.0]), np.array([0.2, np.sqrt(1 - 0.04)])
+
+    def row(name, t_value, direction):
+        return {"effect": name, "t": t_value, "chi2_drop": t_value ** 2, "significant": True, "_ps": direction, "shows_in": ()}
+    rows = [row("rate", 5.3, a), row("close_dead_ends", 4.7, b)]
+    assert [g["effects"] for g in ambiguity_groups(rows, 4.0)] == [["rate"], ["close_dead_ends"]]
+
+    def neither(row, fitted):
+        return {"t": 1.0, "p": 0.16}
+    group = ambiguity_groups(rows, 4.0, given=neither, alpha=0.025)[0]
+    assert group["effects"] == ["rate", "close_dead_ends"]
+    assert group["separations"][0]["why"] == "neither significant once the other is fitted"
+
+    def close_survives(row, fitted):
+        return {"t": 3.5, "p": 2e-4} if row["effect"] == "close_dead_ends" else {"t": 1.0, "p": 0.16}
+    assert len(ambiguity_groups(rows, 4.0, given=close_survives, alpha=0.025)) == 2

@@ -50,8 +50,8 @@ Method (linear, with common random numbers):
    (:func:`encompassing_first`; the noise after a fit counts the fitted signature's seed noise, as in step 7);
 5. candidates whose drops differ by less than ``ambiguity_chi2``, or than twice the noise's spread of that
    difference (:func:`~aerowarp.fit.verdict.drop_difference_sd`), and whose projected signatures point
-   the same way form an ambiguity group; the extra test that separates two of them is a test design
-   in which one shows and the other does not;
+   the same way, or of which neither is significant once the other is fitted, form an ambiguity group; the extra
+   test that separates two of them is a test design in which one shows and the other does not;
 6. residual segments: in each (test, regime) segment the level and the Legendre slope, curvature and
    cubic of what the fit leaves (fixed directions, the fitted columns projected out) are t-tested the
    same way, Bonferroni over all segments;
@@ -85,7 +85,15 @@ Method (linear, with common random numbers):
    re-measured as the secant from null to its fitted strength on the same seeds and steps 3-7
    repeat (at most ``MAX_REFINEMENTS`` times). A strong effect whose response is not linear in its strength
    (densification stiffening at twice its probe) is then named instead of leaving its own curvature as an
-   "unexplained" residual; a mechanism outside the library stays unexplained however its nearest candidate is sized.
+   "unexplained" residual; a mechanism outside the library stays unexplained however its nearest candidate is sized;
+9. a leftover too noisy to size: where the verdict stays "unexplained" because its leftover candidate's signature is
+   not trusted (step 7's fix, more seeds), that candidate is measured on further seeds, disjoint from all the
+   others (``extension_seeds_of``), as many as should take its R to ``LEFTOVER_RELIABILITY_TARGET`` (the seed-mean
+   noise power falls as 1 / K, :func:`~aerowarp.fit.signatures.seeds_for_reliability`; at most
+   ``LEFTOVER_SEED_FACTOR`` times its seeds), and steps 3-8 repeat once (:func:`measure_leftover_again`): pruning
+   dead ends' densification leftover (R ~ 6 on 16 seeds) becomes sizeable. The residual chooses which signature is
+   measured better, never what the new seeds show, and the old seeds stay in the mean: a better measurement, not a
+   re-draw.
 """
 
 from __future__ import annotations
@@ -102,7 +110,7 @@ from .multiplicity import min_p_adjusted
 from .log_scale import LOG_FLOOR_FRACTION, log_block, log_floor, log_transform
 from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite, split_blocks, stack_blocks
 from .signatures import (MIN_SIGNATURE_RELIABILITY, RELIABILITY_TARGET, Candidate, block_shrinkage, fitted_signature_term,
-                         scaled_blocks, shrunk, signature_alignment, signature_reliability)
+                         scaled_blocks, seeds_for_reliability, shrunk, signature_alignment, signature_reliability)
 from .verdict import (FIRST_ORDER_FLOOR, ambiguity_groups, complete_note, decide, encompassing_note, loading_note,
                       reach_note, same_effect_leftover, segment_fit, sizing_note)
 
@@ -131,6 +139,11 @@ candidate rather than a better secant. A law's signature, continuous in its stre
 when the residual follows it beyond its own noise (:func:`signature_alignment`)."""
 MAX_REFINEMENTS = 2
 """Re-measurements of the best candidate's signature (step 8) at most."""
+LEFTOVER_RELIABILITY_TARGET = 1.5 * REFINE_MIN_RELIABILITY
+"""Signature reliability [1] step 9 measures a leftover candidate's signature to (its seeds' expected effect; with a
+margin over the trust threshold, since the reliability measured on the new seeds scatters about it)."""
+LEFTOVER_SEED_FACTOR = 3
+"""Step 9 measures a leftover candidate's signature on at most this many times its seeds [1]."""
 
 
 def signature_trusted(row: dict) -> bool:
@@ -197,7 +210,8 @@ def leftover_candidate(verdict: dict, rows: Sequence[dict]) -> dict | None:
 def untrusted_leftover_note(verdict: dict, fits: dict[str, dict[str, float]], row: dict) -> str:
     """What an "unexplained residual" verdict says where the leftover rule (step 7) would have named the candidate
     ``row`` but its signature is not trusted to size it (:func:`signature_trusted`): the candidate, why, and the fix
-    (more model seeds: the signatures are measured on as many); "" where the rule would not have named it."""
+    (more seeds, which step 9 gives it once: the note stays where even they leave it untrusted); "" where the rule would
+    not have named it."""
     named = same_effect_leftover(verdict, fits, row)
     if named is verdict:
         return ""
@@ -473,7 +487,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
 
     rows = encompassing_first(rows, given, alpha)
     rows, segments_after = complete_first(rows, segments_after_of, guard_alpha)
-    groups = ambiguity_groups(rows, ambiguity_chi2, designs_present)
+    groups = ambiguity_groups(rows, ambiguity_chi2, designs_present, given, alpha)
     for row in rows:
         for scratch in ("_ps", "_s", "_sided"):
             row.pop(scratch)
@@ -488,6 +502,8 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             verdict = same_effect_leftover(verdict, fits, candidate)
         elif candidate is not None:
             note = untrusted_leftover_note(verdict, fits, candidate)
+            if note:
+                verdict["untrusted_leftover"] = candidate["effect"]
         verdict["text"] += note or reach_note(verdict, fits)
     return {
         "points": n_points, "base_parameters": base_names, "base_rank": rank,
@@ -527,6 +543,29 @@ def refine_best_candidate(report: dict, candidates: Sequence[Candidate], linear,
         report["verdict"]["text"] += f" (signature of {name} re-measured at {coefficient:.2g} probe strengths, where the previous fit put it)"
     report["refinements"] = refinements
     return report
+
+
+def measure_leftover_again(report: dict, candidates: Sequence[Candidate], linear, refine, on_more_seeds) -> dict:
+    """Step 9 of the module docstring: where the verdict stays "unexplained" because its leftover candidate's
+    signature is not trusted to size it (``untrusted_leftover``), that candidate is measured on the further seeds
+    that should take its reliability to :data:`LEFTOVER_RELIABILITY_TARGET` (at most ``LEFTOVER_SEED_FACTOR`` times
+    its seeds; ``on_more_seeds(name, count)`` returns it measured on ``count`` more; None: no more seeds) and the
+    diagnosis repeats once: ``refine(linear(candidates), candidates)``. The report returned says so under
+    "leftover_measured_again" (the effect, its signature seeds, the verdict it replaced); an empty dict where nothing
+    was re-measured."""
+    name = report["verdict"].get("untrusted_leftover")
+    if name is None or on_more_seeds is None:
+        return {**report, "leftover_measured_again": {}}
+    row = next(r for r in report["candidates"] if r["effect"] == name)
+    seeds = int(row["signature_seeds"])
+    again = on_more_seeds(name, seeds_for_reliability(seeds, row["signature_reliability"], LEFTOVER_RELIABILITY_TARGET,
+                                                      (LEFTOVER_SEED_FACTOR - 1) * seeds))
+    candidates = [again if c.name == name else c for c in candidates]
+    new = refine(linear(candidates), candidates)
+    seeds = len(again.seed_deviations or ())
+    new["verdict"]["text"] += f" ({name}'s signature, too noisy to size its leftover, measured on {seeds} seeds)"
+    new["leftover_measured_again"] = {"effect": name, "signature_seeds": seeds, "verdict_before": report["verdict"]["text"]}
+    return new
 
 
 # --- the driver: simulations with common random numbers -----------------------------------------
@@ -771,7 +810,17 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
         simulate([(label, candidate_overrides(scene, effect, coefficient), seeds_of[name], effect)], "diagnose: refine")
         return candidate(effect, label, coefficient)
 
-    report = refine_best_candidate(report, cands, linear, remeasure)
+    def on_more_seeds(name: str, count: int) -> Candidate:
+        further = extension_seeds_of(scene, model_seeds, len(more) + count)[len(more):]
+        simulate([("base", {}, further, None), (f"effect:{name}", candidate_overrides(scene, by_name[name]), further,
+                                                by_name[name])], "diagnose: a noisy leftover's seeds")
+        seeds_of[name] += further
+        return candidate(by_name[name], f"effect:{name}")
+
+    def refine(first: dict, candidates: Sequence[Candidate]) -> dict:
+        return refine_best_candidate(first, candidates, linear, remeasure)
+
+    report = measure_leftover_again(refine(report, cands), cands, linear, refine, on_more_seeds if more else None)
     for row in report["candidates"]:
         e = by_name[row["effect"]]
         row["expected_strength"] = e.null + row["coefficient"] * (e.probe - e.null)
@@ -842,5 +891,9 @@ def format_report(report: dict) -> str:
     for step in report.get("refinements", []):
         lines.append(f"  re-checked: {step['effect']} re-measured at {step['to_probe_strengths']:.3g} probe strengths "
                      f"(from {step['from_probe_strengths']:.3g}); the verdict before: {step['verdict_before']}")
+    again = report.get("leftover_measured_again") or {}
+    if again:
+        lines.append(f"  re-checked: {again['effect']} measured on {again['signature_seeds']} seeds; the verdict before: "
+                     f"{again['verdict_before']}")
     lines += ["", f"Verdict: {report['verdict']['text']}"]
     return "\n".join(lines)

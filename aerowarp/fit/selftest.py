@@ -415,7 +415,8 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
            "signature_alignment_t": {c["effect"]: c["signature_alignment_t"] for c in report["candidates"]},
            "not_resolvable": [c["effect"] for c in report["candidates"] if not c["resolvable"]],
            "signature_seeds": {c["effect"]: c["signature_seeds"] for c in report["candidates"]},
-           "refinements": [{k: v for k, v in step.items() if k != "verdict_before"} for step in report.get("refinements", [])]}
+           "refinements": [{k: v for k, v in step.items() if k != "verdict_before"} for step in report.get("refinements", [])],
+           "leftover_measured_again": report.get("leftover_measured_again", {})}
     if case.effect is None:
         out["correct"] = verdict["kind"] == "none"
     elif case.effect in OUTSIDE_MECHANISMS:   # judged again against its signature once that is measured (run_selftest)

@@ -47,6 +47,17 @@ signature with reliability R a fraction (R - 1) / R of the power is signal, so i
 cos^2 = (R - 1) / R (R = 2: 45 degrees, 4: 30 degrees), and doubling its seeds takes R to 2 R - 1."""
 
 
+def seeds_for_reliability(seeds: int, reliability: float, target: float, most: int) -> int:
+    """The further seeds [1] that take a seed-mean signature of reliability R on K ``seeds`` to ``target``: R - 1 is
+    signal over noise power, and the noise power of a mean falls as 1 / K, so K' = K (target - 1) / (R - 1); at most
+    ``most`` (signal only a little above its noise may never get there), none where R already reaches it."""
+    if reliability >= target:
+        return 0
+    if reliability <= 1.0:
+        return int(most)
+    return int(min(most, math.ceil(seeds * (target - 1.0) / (reliability - 1.0)) - seeds))
+
+
 def seed_mean_noise(deviations: np.ndarray) -> float:
     """tr Cov(m) [the signature's units squared] of a seed-mean signature m from its K >= 2 seeds' deviations d_s (rows,
     or one projection per seed): sum_s |d_s|^2 / (K (K - 1))."""

@@ -19,30 +19,40 @@ def drop_difference_sd(t_a: float, t_b: float, cosine: float) -> float:
     return 2.0 * math.sqrt(max(t_a ** 2 + t_b ** 2 - 2.0 * t_a * t_b * cosine, 0.0))
 
 
-def ambiguity_groups(rows: list[dict], ambiguity_chi2: float, designs_present: Sequence[str] = ()) -> list[dict]:
-    """Groups of significant candidates whose projected signatures point the same way (|cos| > 0.5) and whose
-    chi^2 drops lie within ``ambiguity_chi2`` of the group's best, or within two standard deviations of the drops'
-    difference (:func:`drop_difference_sd`: with strong signals a fixed margin would separate candidates the noise
-    cannot), with the extra test separating each pair."""
+def ambiguity_groups(rows: list[dict], ambiguity_chi2: float, designs_present: Sequence[str] = (), given=None,
+                     alpha: float = 0.0) -> list[dict]:
+    """Groups of significant candidates whose chi^2 drops lie within ``ambiguity_chi2`` of the group's best, or within
+    two standard deviations of the drops' difference (:func:`drop_difference_sd`: with strong signals a fixed margin
+    would separate candidates the noise cannot), and which this data cannot tell apart: their projected signatures
+    point the same way (|cos| > 0.5), or neither is significant (p < ``alpha``) once the other is fitted
+    (``given(row, fitted)``, the t-test of ``row`` then; None: the cosine alone), with the extra test separating
+    each pair. Two signatures at an angle that explain the same residual equally well are as ambiguous as two
+    parallel ones: the fit cannot prefer either (rate-dependent bonds beside closing dead ends)."""
     groups, used = [], set()
     significant = [row for row in rows if row["significant"]]
+
+    def indistinguishable(lead, other, cos) -> str | None:
+        if abs(cos) > 0.5:
+            return "same direction"
+        if given is not None and given(other, lead)["p"] >= alpha and given(lead, other)["p"] >= alpha:
+            return "neither significant once the other is fitted"
+        return None
+
     for lead in significant:
         if lead["effect"] in used:
             continue
-        members = [lead]
+        members, separations = [lead], []
         for other in significant:
             if other is lead or other["effect"] in used:
                 continue
             cos = _cosine(lead["_ps"], other["_ps"])
             margin = max(ambiguity_chi2, 2.0 * drop_difference_sd(lead["t"], other["t"], cos))
-            if lead["chi2_drop"] - other["chi2_drop"] < margin and abs(cos) > 0.5:
+            why = indistinguishable(lead, other, cos) if lead["chi2_drop"] - other["chi2_drop"] < margin else None
+            if why is not None:
                 members.append(other)
+                separations.append({"effects": [lead["effect"], other["effect"]], "cosine": cos, "why": why,
+                                    "separating_tests": separating_tests(lead["shows_in"], other["shows_in"], designs_present)})
         used.update(m["effect"] for m in members)
-        separations = []
-        for other in members[1:]:
-            separations.append({"effects": [lead["effect"], other["effect"]],
-                                "cosine": _cosine(lead["_ps"], other["_ps"]),
-                                "separating_tests": separating_tests(lead["shows_in"], other["shows_in"], designs_present)})
         groups.append({"effects": [m["effect"] for m in members], "separations": separations})
     return groups
 
