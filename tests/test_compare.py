@@ -197,6 +197,19 @@ def test_the_systematic_error_is_what_the_error_has_beyond_the_noise():
     assert close.systematic_error() == 0.0 < close.error()
 
 
+def test_the_model_error_against_a_truth_model_ignores_the_measurements_and_their_noise():
+    """A model 2 Pa under a truth model of the same blocks is 0.2 off it (of a 10 Pa scale), whatever was measured;
+    against itself it is 0; blocks that do not line up are refused."""
+    x = np.linspace(0.0, 0.3, 5)
+    block = Block("t", "stress_pa", "curve", x, x, np.full(5, 3.0), np.full(5, 1.0), 0.0, np.array(["yield"] * 5), 10.0)
+    model = Comparison(None, [], [block], [np.full(5, 8.0)], [], [], {})
+    truth = Comparison(None, [], [block], [np.full(5, 10.0)], [], [], {})
+    assert model.error_against(truth) == pytest.approx(0.2) and model.error_against(model) == 0.0
+    other = Comparison(None, [], [dataclasses.replace(block, test_id="u")], [np.full(5, 10.0)], [], [], {})
+    with pytest.raises(ValueError, match="different blocks"):
+        model.error_against(other)
+
+
 @pytest.mark.parametrize("option,value,why", [("--extra-signature-seeds", "-1", "must be 0 or more"),
                                               ("--alpha", "0", "between 0 and 1"), ("--guard-alpha", "1.5", "between 0 and 1")])
 def test_diagnose_refuses_a_bad_count_or_level_before_writing(tmp_path, capsys, option, value, why):

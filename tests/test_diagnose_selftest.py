@@ -43,16 +43,20 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
     assert (tmp_path / "cases" / "case_00" / "dataset.toml").is_file()
     assert all(c["hidden"] is None or "best_candidate_correct" in c for c in cases)
     for case in cases:   # a noisy signature (R below the target) is measured on 2 more seeds, the others on the 2
-        assert set(case["signature_seeds"].values()) <= {2, 4}
+        again = case["leftover_measured_again"].get("effect")   # step 9's leftover: on up to 3 times its seeds
+        assert {count for name, count in case["signature_seeds"].items() if name != again} <= {2, 4}
+        assert again is None or 2 < case["signature_seeds"][again] <= 12
         assert all(case["signature_reliability"][name] >= RELIABILITY_TARGET
                    for name, count in case["signature_seeds"].items() if count == 2)
     summary = summarize(cases)
     assert set(summary) >= {"top1_accuracy", "top1_accuracy_resolvable", "median_error_drop",
                             "median_error_drop_with_observables", "median_systematic_error_drop",
-                            "median_systematic_error_drop_with_observables", "within_noise_after_add_effect",
+                            "median_systematic_error_drop_with_observables", "median_model_error_drop",
+                            "within_noise_after_add_effect",
                             "false_positive_rate", "outside"}
     assert all(c["noise_level"] > 0 for c in cases if "error_after" in c)
     assert all(c["systematic_error_after"] <= c["error_after"] for c in cases if "error_after" in c)
+    assert all(c["model_error_before"] > 0 and c["model_error_after"] >= 0 for c in cases if "error_after" in c and c["hidden"])
 
 
 def test_an_error_drop_is_the_share_removed_and_none_where_nothing_was_left_to_remove():
@@ -183,7 +187,8 @@ def test_the_loops_next_turn_is_judged_like_the_first_and_adding_anything_for_an
 def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_new_scene(tmp_path, monkeypatch):
     """run_case's next turn of the loop, with the simulations stubbed: the named effect is fitted from the diagnosis's
     expected strength and expected drop, and the scene add-effect returns is the one diagnosed next, with the same
-    candidates; a library case's first verdict is the end of it."""
+    candidates; a library case's first verdict is the end of it, and its model error is measured against the model
+    with the hidden effect at its hidden strength."""
     from aerowarp.fit import add_effect as add_effect_module
     from aerowarp.fit import compare as compare_module
     from aerowarp.fit import diagnose as diagnose_module
@@ -210,6 +215,10 @@ def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_n
         def systematic_error(self, observables=False):
             return 0.04
 
+        def error_against(self, truth):
+            assert truth == ("truth", {"effects.bond_plasticity.yield_ratio": 0.44})
+            return 0.04 if self is before else 0.01
+
     before, after = Compared(), Compared()
 
     def fake_add_effect(scene, name, targets, executor, start=None, model_seeds=1, expected_error_drop=None):
@@ -219,6 +228,7 @@ def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_n
 
     monkeypatch.setattr(selftest, "write_dataset", lambda folder, case, *args, **kwargs: folder / "dataset.toml")
     monkeypatch.setattr(compare_module, "load_targets", lambda path: [])
+    monkeypatch.setattr(compare_module, "compare", lambda scene, targets, executor, overrides, model_seeds: ("truth", overrides))
     monkeypatch.setattr(diagnose_module, "diagnose", fake_diagnose)
     monkeypatch.setattr(add_effect_module, "add_effect", fake_add_effect)
     case = selftest.Case(3, SHEAR_WEAK_BONDS, 0.44, data_seed=selftest.DATA_SEED_BASE)
@@ -233,6 +243,8 @@ def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_n
     library = selftest.run_case(selftest.Case(4, "bond_plasticity", 0.44, data_seed=selftest.DATA_SEED_BASE), "the model",
                                 None, tmp_path)
     assert "loop" not in library and len(diagnosed) == 1 and library["correct"]
+    assert library["model_error_drop"] == pytest.approx(0.75)   # against the model with the hidden effect: 0.04 -> 0.01
+    assert "model_error_drop" not in out                          # an outside case has no library model of its truth
 
 
 def test_a_different_draw_seed_draws_disjoint_specimens_and_too_many_replicates_are_refused(tmp_path):

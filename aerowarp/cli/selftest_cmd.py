@@ -73,6 +73,7 @@ def run(args) -> int:
               f"named={r['named'] or '-':<26} {'OK ' if r['correct'] else 'BAD'} drop={_or_nan(r.get('error_drop')):.2f} "
               f"beyond-noise drop={_or_nan(r.get('systematic_error_drop')):.2f} "
               f"(with observables {_or_nan(r.get('systematic_error_drop_with_observables')):.2f}) "
+              f"model-error drop={_or_nan(r.get('model_error_drop')):.2f} "
               f"top={r['top_candidates'][:2]}" + (f" trace-t={r['trace_t']:.1f}" if "trace_t" in r else ""))
         if r.get("paired_null"):
             print(f"        without it: {r['paired_null']['verdict_text']}")

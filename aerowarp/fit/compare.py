@@ -226,6 +226,14 @@ class Comparison:
         better model could still remove."""
         return systematic_error(self.blocks, self.residuals, self.noise_rms(), observables)
 
+    def error_against(self, truth: "Comparison", observables: bool = False) -> float:
+        """The headline error [1] of these predictions against another model's (``truth``, of the same dataset), in
+        place of the measurements: with the same structure seeds (common random numbers) their seed scatter and the
+        data's noise are both gone, and what is left is the model's own error."""
+        if [(b.test_id, b.quantity) for b in self.blocks] != [(b.test_id, b.quantity) for b in truth.blocks]:
+            raise ValueError("the two comparisons compare different blocks")
+        return overall_error(self.blocks, [t - p for t, p in zip(truth.predicted, self.predicted)], observables)
+
     def features(self) -> list[dict]:
         rows = []
         for block, p in zip(self.blocks, self.predicted):

@@ -391,7 +391,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
     """Make the case's data, diagnose, and add the named effect; the outcome as a dict. ``paired``: a library effect's
     specimens are also diagnosed without it (the module docstring): ``paired_null``, ``trace_t`` and ``detectable``."""
     from .add_effect import add_effect, expected_error_drop
-    from .compare import load_targets
+    from .compare import compare, load_targets
     from .diagnose import diagnose
     started = time.perf_counter()
     dataset = write_dataset(folder / f"case_{case.index:02d}", case, scene, executor, replicates=replicates, observed=observed,
@@ -447,6 +447,11 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
         out["systematic_error_drop_with_observables"] = relative_drop(outcome.before.systematic_error(observables=True),
                                                                       outcome.after.systematic_error(observables=True))
         out["fitted_strength"] = outcome.strength
+        if case.effect not in OUTSIDE_MECHANISMS:   # the model's own error: against the model with the hidden effect
+            truth = compare(scene, targets, executor, overrides=hidden_overrides(scene, case.effect, case.strength),
+                            model_seeds=model_seeds)
+            out["model_error_before"], out["model_error_after"] = outcome.before.error_against(truth), outcome.after.error_against(truth)
+            out["model_error_drop"] = relative_drop(out["model_error_before"], out["model_error_after"])
         out["expected_error_drop"] = outcome.expected_error_drop
         if case.effect in OUTSIDE_MECHANISMS:   # the user's next turn of the loop: diagnose the scene with the effect added
             second = diagnose(outcome.scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds,
@@ -544,6 +549,7 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
     drops_systematic = [r["systematic_error_drop"] for r in named if r.get("systematic_error_drop") is not None]
     drops_systematic_all = [r["systematic_error_drop_with_observables"] for r in named
                             if r.get("systematic_error_drop_with_observables") is not None]
+    drops_model = [r["model_error_drop"] for r in named if r.get("model_error_drop") is not None]
     resolvable = [r for r in effect_cases if r["hidden"] not in r.get("not_resolvable", [])]
     traced = [r for r in effect_cases if "detectable" in r]
     detectable = [r for r in traced if r["detectable"]]
@@ -567,6 +573,7 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
         "median_error_drop_with_observables": float(np.median(drops_all)) if drops_all else None,
         "median_systematic_error_drop": float(np.median(drops_systematic)) if drops_systematic else None,
         "median_systematic_error_drop_with_observables": float(np.median(drops_systematic_all)) if drops_systematic_all else None,
+        "median_model_error_drop": float(np.median(drops_model)) if drops_model else None,
         "within_noise_after_add_effect": float(np.mean([r["error_after"] <= r["noise_level"] for r in named])) if named else None,
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
         "top1_accuracy_detectable": float(np.mean([r["correct"] for r in detectable])) if detectable else None,
