@@ -91,9 +91,9 @@ Method (linear, with common random numbers):
    others (``extension_seeds_of``), as many as should take its R to ``LEFTOVER_RELIABILITY_TARGET`` (the seed-mean
    noise power falls as 1 / K, :func:`~aerowarp.fit.signatures.seeds_for_reliability`; at most
    ``LEFTOVER_SEED_FACTOR`` times its seeds), and steps 3-8 repeat once (:func:`measure_leftover_again`): pruning
-   dead ends' densification leftover (R ~ 6 on 16 seeds) becomes sizeable. The residual chooses which signature is
-   measured better, never what the new seeds show, and the old seeds stay in the mean: a better measurement, not a
-   re-draw.
+   dead ends' densification leftover (R 6.2 on 8 seeds, then 22 seeds) is then named. The residual chooses which
+   signature is measured better, never what the new seeds show, and the old seeds stay in the mean: a better
+   measurement, not a re-draw.
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ def ambiguity_groups(rows: list[dict], ambiguity_chi2: float, designs_present: S
     point the same way (|cos| > 0.5), or neither is significant (p < ``alpha``) once the other is fitted
     (``given(row, fitted)``, the t-test of ``row`` then; None: the cosine alone), with the extra test separating
     each pair. Two signatures at an angle that explain the same residual equally well are as ambiguous as two
-    parallel ones: the fit cannot prefer either (rate-dependent bonds beside closing dead ends)."""
+    parallel ones: the joint fit cannot prefer either."""
     groups, used = [], set()
     significant = [row for row in rows if row["significant"]]
 
