@@ -622,7 +622,7 @@ def test_a_leftover_too_noisy_to_size_is_measured_on_more_seeds_and_then_named(s
     assert again["verdict"]["kind"] == "effect" and again["verdict"]["effect"] == "level"
     assert again["candidates"][0]["signature_reliability"] >= REFINE_MIN_RELIABILITY > reliability
     assert again["leftover_measured_again"] == {"effect": "level", "signature_seeds": seeds, "verdict_before": first["verdict"]["text"]}
-    assert f"measured on {seeds} seeds" in again["verdict"]["text"]
+    assert f"level's signature measured on {seeds} seeds: on 8 it was too noisy" in again["verdict"]["text"]
     assert f"re-checked: level measured on {seeds} seeds" in format_report(again)
     assert measure_leftover_again(first, candidates, linear, refine, None)["leftover_measured_again"] == {}
     named = linear([Candidate("level", candidates[0].signature, seed_deviations=candidates[0].seed_deviations), CANDIDATES[0]])

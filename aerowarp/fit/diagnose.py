@@ -562,9 +562,11 @@ def measure_leftover_again(report: dict, candidates: Sequence[Candidate], linear
                                                       (LEFTOVER_SEED_FACTOR - 1) * seeds))
     candidates = [again if c.name == name else c for c in candidates]
     new = refine(linear(candidates), candidates)
-    seeds = len(again.seed_deviations or ())
-    new["verdict"]["text"] += f" ({name}'s signature, too noisy to size its leftover, measured on {seeds} seeds)"
-    new["leftover_measured_again"] = {"effect": name, "signature_seeds": seeds, "verdict_before": report["verdict"]["text"]}
+    now = len(again.seed_deviations or ())
+    new["verdict"]["text"] += (f" ({name}'s signature measured on {now} seeds: on {seeds} it was too noisy to size "
+                               "the residual)")
+    new["leftover_measured_again"] = {"effect": name, "signature_seeds": now,
+                                      "verdict_before": report["verdict"]["text"]}
     return new
 
 
