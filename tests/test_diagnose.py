@@ -736,12 +736,7 @@ def test_two_candidates_at_an_angle_that_explain_the_same_residual_and_neither_s
     rows = [row("rate", 5.3, a), row("close_dead_ends", 4.7, b)]
     assert [g["effects"] for g in ambiguity_groups(rows, 4.0)] == [["rate"], ["close_dead_ends"]]
 
-    def neither(row, fitted):
-        return {"t": 1.0, "p": 0.16}
-    group = ambiguity_groups(rows, 4.0, given=neither, alpha=0.025)[0]
+    group = ambiguity_groups(rows, 4.0, survives=lambda row, fitted: False)[0]
     assert group["effects"] == ["rate", "close_dead_ends"]
     assert group["separations"][0]["why"] == "neither significant once the other is fitted"
-
-    def close_survives(row, fitted):
-        return {"t": 3.5, "p": 2e-4} if row["effect"] == "close_dead_ends" else {"t": 1.0, "p": 0.16}
-    assert len(ambiguity_groups(rows, 4.0, given=close_survives, alpha=0.025)) == 2
+    assert len(ambiguity_groups(rows, 4.0, survives=lambda row, fitted: row["effect"] == "close_dead_ends")) == 2

@@ -487,7 +487,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
 
     rows = encompassing_first(rows, given, alpha)
     rows, segments_after = complete_first(rows, segments_after_of, guard_alpha)
-    groups = ambiguity_groups(rows, ambiguity_chi2, designs_present, given, alpha)
+    groups = ambiguity_groups(rows, ambiguity_chi2, designs_present, lambda row, fitted: given(row, fitted)["p"] < alpha)
     for row in rows:
         for scratch in ("_ps", "_s", "_sided"):
             row.pop(scratch)

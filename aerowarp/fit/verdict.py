@@ -19,13 +19,13 @@ def drop_difference_sd(t_a: float, t_b: float, cosine: float) -> float:
     return 2.0 * math.sqrt(max(t_a ** 2 + t_b ** 2 - 2.0 * t_a * t_b * cosine, 0.0))
 
 
-def ambiguity_groups(rows: list[dict], ambiguity_chi2: float, designs_present: Sequence[str] = (), given=None,
-                     alpha: float = 0.0) -> list[dict]:
+def ambiguity_groups(rows: list[dict], ambiguity_chi2: float, designs_present: Sequence[str] = (),
+                     survives=None) -> list[dict]:
     """Groups of significant candidates whose chi^2 drops lie within ``ambiguity_chi2`` of the group's best, or within
     two standard deviations of the drops' difference (:func:`drop_difference_sd`: with strong signals a fixed margin
     would separate candidates the noise cannot), and which this data cannot tell apart: their projected signatures
-    point the same way (|cos| > 0.5), or neither is significant (p < ``alpha``) once the other is fitted
-    (``given(row, fitted)``, the t-test of ``row`` then; None: the cosine alone), with the extra test separating
+    point the same way (|cos| > 0.5), or neither stays significant once the other is fitted (``survives(row,
+    fitted)``: whether ``row`` does; None: the cosine alone), with the extra test separating
     each pair. Two signatures at an angle that explain the same residual equally well are as ambiguous as two
     parallel ones: the joint fit cannot prefer either."""
     groups, used = [], set()
@@ -34,7 +34,7 @@ def ambiguity_groups(rows: list[dict], ambiguity_chi2: float, designs_present: S
     def indistinguishable(lead, other, cos) -> str | None:
         if abs(cos) > 0.5:
             return "same direction"
-        if given is not None and given(other, lead)["p"] >= alpha and given(lead, other)["p"] >= alpha:
+        if survives is not None and not survives(other, lead) and not survives(lead, other):
             return "neither significant once the other is fitted"
         return None
 
