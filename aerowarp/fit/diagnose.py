@@ -796,14 +796,20 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
                                 raw=RawView(blocks, residual, base_columns, signatures))
 
     by_name = {e.name: e for e in effects}
+
+    def on_seeds_too(names: Sequence[str], further: list[int], desc: str) -> dict[str, Candidate]:
+        """{name: the candidate measured on its seeds and the ``further`` ones} (base and effect runs there)."""
+        simulate([("base", {}, further, None)] + [(f"effect:{n}", candidate_overrides(scene, by_name[n]), further, by_name[n])
+                                                  for n in names], desc)
+        for name in names:
+            seeds_of[name] += further
+        return {name: candidate(by_name[name], f"effect:{name}") for name in names}
+
     report = linear(cands)
     noisy = [row["effect"] for row in report["candidates"] if row["signature_reliability"] < RELIABILITY_TARGET]
     if noisy and more:   # step 2: a noisy signature is measured on more seeds before any verdict
-        simulate([("base", {}, more, None)] + [(f"effect:{n}", candidate_overrides(scene, by_name[n]), more, by_name[n])
-                                               for n in noisy], "diagnose: more signature seeds")
-        for name in noisy:
-            seeds_of[name] += more
-        cands = [candidate(by_name[c.name], f"effect:{c.name}") if c.name in noisy else c for c in cands]
+        again = on_seeds_too(noisy, more, "diagnose: more signature seeds")
+        cands = [again.get(c.name, c) for c in cands]
         report = linear(cands)
 
     def remeasure(name: str, coefficient: float) -> Candidate:
@@ -812,12 +818,9 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
         simulate([(label, candidate_overrides(scene, effect, coefficient), seeds_of[name], effect)], "diagnose: refine")
         return candidate(effect, label, coefficient)
 
-    def on_more_seeds(name: str, count: int) -> Candidate:
+    def on_more_seeds(name: str, count: int) -> Candidate:   # step 9: the extension seeds after step 2's
         further = extension_seeds_of(scene, model_seeds, len(more) + count)[len(more):]
-        simulate([("base", {}, further, None), (f"effect:{name}", candidate_overrides(scene, by_name[name]), further,
-                                                by_name[name])], "diagnose: a noisy leftover's seeds")
-        seeds_of[name] += further
-        return candidate(by_name[name], f"effect:{name}")
+        return on_seeds_too([name], further, "diagnose: a noisy leftover's seeds")[name]
 
     def refine(first: dict, candidates: Sequence[Candidate]) -> dict:
         return refine_best_candidate(first, candidates, linear, remeasure)

@@ -544,12 +544,12 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
     null_cases = [r for r in results if r["hidden"] is None]
     outside_cases = [r for r in results if r["hidden"] in OUTSIDE_MECHANISMS]
     named = [r for r in effect_cases if "error_drop" in r and r["correct"]]
-    drops = [r["error_drop"] for r in named]
-    drops_all = [r["error_drop_with_observables"] for r in named]
-    drops_systematic = [r["systematic_error_drop"] for r in named if r.get("systematic_error_drop") is not None]
-    drops_systematic_all = [r["systematic_error_drop_with_observables"] for r in named
-                            if r.get("systematic_error_drop_with_observables") is not None]
-    drops_model = [r["model_error_drop"] for r in named if r.get("model_error_drop") is not None]
+
+    def median_of(key: str) -> float | None:
+        """The median of ``key`` over the named cases that have it (None: none has)."""
+        values = [r[key] for r in named if r.get(key) is not None]
+        return float(np.median(values)) if values else None
+
     resolvable = [r for r in effect_cases if r["hidden"] not in r.get("not_resolvable", [])]
     traced = [r for r in effect_cases if "detectable" in r]
     detectable = [r for r in traced if r["detectable"]]
@@ -569,11 +569,8 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
         "per_effect_accuracy": {k: float(np.mean(v)) for k, v in per_effect.items()},
         "top1_accuracy_resolvable": float(np.mean([r["correct"] for r in resolvable])) if resolvable else None,
         "resolvable_cases": len(resolvable),
-        "median_error_drop": float(np.median(drops)) if drops else None,
-        "median_error_drop_with_observables": float(np.median(drops_all)) if drops_all else None,
-        "median_systematic_error_drop": float(np.median(drops_systematic)) if drops_systematic else None,
-        "median_systematic_error_drop_with_observables": float(np.median(drops_systematic_all)) if drops_systematic_all else None,
-        "median_model_error_drop": float(np.median(drops_model)) if drops_model else None,
+        **{f"median_{key}": median_of(key) for key in ("error_drop", "error_drop_with_observables", "systematic_error_drop",
+                                                      "systematic_error_drop_with_observables", "model_error_drop")},
         "within_noise_after_add_effect": float(np.mean([r["error_after"] <= r["noise_level"] for r in named])) if named else None,
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
         "top1_accuracy_detectable": float(np.mean([r["correct"] for r in detectable])) if detectable else None,
