@@ -740,3 +740,25 @@ def test_two_candidates_at_an_angle_that_explain_the_same_residual_and_neither_s
     assert group["effects"] == ["rate", "close_dead_ends"]
     assert group["separations"][0]["why"] == "neither significant once the other is fitted"
     assert len(ambiguity_groups(rows, 4.0, survives=lambda row, fitted: row["effect"] == "close_dead_ends")) == 2
+
+
+def test_the_diagnosis_groups_two_candidates_at_an_angle_only_while_neither_stays_significant_once_the_other_is_fitted():
+    """Two bumps sharing a third (cosine about 0.46 once whitened and projected: not the same direction) and a
+    residual along their sum: weak, each is significant alone and neither once the other is fitted, so the diagnosis
+    cannot tell them apart; strong, each stays significant beside the other and the data separate them."""
+    def bump(centre):
+        return np.exp(-((X - centre) / 0.04) ** 2)
+    one, two = bump(0.2) + 1.15 * bump(0.4), bump(0.5) + 1.15 * bump(0.4)
+    candidates = [Candidate("one", [one, one], shows_in=("unloading",)), Candidate("two", [two, two], shows_in=("rate_sweep",))]
+
+    def diagnosed(amplitude):
+        return linear_diagnosis(blocks(), [amplitude * (one + two)] * 2, BASE, candidates)
+    weak = diagnosed(0.85)
+    assert [c["significant"] for c in weak["candidates"]] == [True, True]
+    (group,) = weak["ambiguity_groups"]
+    (separation,) = group["separations"]
+    assert group["effects"] == ["one", "two"] and abs(separation["cosine"]) < 0.5
+    assert separation["why"] == "neither significant once the other is fitted"
+    assert "ambiguous with two" in weak["verdict"]["text"]
+    strong = diagnosed(2.0)
+    assert [g["effects"] for g in strong["ambiguity_groups"]] == [["one"], ["two"]]
