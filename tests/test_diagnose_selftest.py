@@ -52,11 +52,12 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
     assert set(summary) >= {"top1_accuracy", "top1_accuracy_resolvable", "median_error_drop",
                             "median_error_drop_with_observables", "median_systematic_error_drop",
                             "median_systematic_error_drop_with_observables", "median_model_error_drop",
-                            "within_noise_after_add_effect",
+                            "median_error_drop_at_hidden_strength", "within_noise_after_add_effect",
                             "false_positive_rate", "outside"}
     assert all(c["noise_level"] > 0 for c in cases if "error_after" in c)
     assert all(c["systematic_error_after"] <= c["error_after"] for c in cases if "error_after" in c)
-    assert all(c["model_error_before"] > 0 and c["model_error_after"] >= 0 for c in cases if "error_after" in c and c["hidden"])
+    assert all(c["model_error_before"] > 0 and c["model_error_after"] >= 0 and c["error_at_hidden_strength"] > 0
+               for c in cases if "error_after" in c and c["hidden"])
 
 
 def test_an_error_drop_is_the_share_removed_and_none_where_nothing_was_left_to_remove():
@@ -216,8 +217,15 @@ def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_n
             return 0.04
 
         def error_against(self, truth):
-            assert truth == ("truth", {"effects.bond_plasticity.yield_ratio": 0.44})
+            assert truth.overrides == {"effects.bond_plasticity.yield_ratio": 0.44}
             return 0.04 if self is before else 0.01
+
+    class Truth:   # the model with the hidden effect at its hidden strength
+        def __init__(self, overrides):
+            self.overrides = overrides
+
+        def error(self):
+            return 0.04
 
     before, after = Compared(), Compared()
 
@@ -228,7 +236,7 @@ def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_n
 
     monkeypatch.setattr(selftest, "write_dataset", lambda folder, case, *args, **kwargs: folder / "dataset.toml")
     monkeypatch.setattr(compare_module, "load_targets", lambda path: [])
-    monkeypatch.setattr(compare_module, "compare", lambda scene, targets, executor, overrides, model_seeds: ("truth", overrides))
+    monkeypatch.setattr(compare_module, "compare", lambda scene, targets, executor, overrides, model_seeds: Truth(overrides))
     monkeypatch.setattr(diagnose_module, "diagnose", fake_diagnose)
     monkeypatch.setattr(add_effect_module, "add_effect", fake_add_effect)
     case = selftest.Case(3, SHEAR_WEAK_BONDS, 0.44, data_seed=selftest.DATA_SEED_BASE)
@@ -244,6 +252,7 @@ def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_n
                                 None, tmp_path)
     assert "loop" not in library and len(diagnosed) == 1 and library["correct"]
     assert library["model_error_drop"] == pytest.approx(0.75)   # against the model with the hidden effect: 0.04 -> 0.01
+    assert library["error_drop_at_hidden_strength"] == pytest.approx(0.2)   # the data against that model: 0.05 -> 0.04
     assert "model_error_drop" not in out                          # an outside case has no library model of its truth
 
 

@@ -74,6 +74,7 @@ def run(args) -> int:
               f"beyond-noise drop={_or_nan(r.get('systematic_error_drop')):.2f} "
               f"(with observables {_or_nan(r.get('systematic_error_drop_with_observables')):.2f}) "
               f"model-error drop={_or_nan(r.get('model_error_drop')):.2f} "
+              f"(at the hidden strength: drop={_or_nan(r.get('error_drop_at_hidden_strength')):.2f}) "
               f"top={r['top_candidates'][:2]}" + (f" trace-t={r['trace_t']:.1f}" if "trace_t" in r else ""))
         if r.get("paired_null"):
             print(f"        without it: {r['paired_null']['verdict_text']}")

@@ -452,6 +452,9 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
                             model_seeds=model_seeds)
             out["model_error_before"], out["model_error_after"] = outcome.before.error_against(truth), outcome.after.error_against(truth)
             out["model_error_drop"] = relative_drop(out["model_error_before"], out["model_error_after"])
+            # the best any fit of the effect can do against these data: the model at the hidden strength itself
+            out["error_at_hidden_strength"] = truth.error()
+            out["error_drop_at_hidden_strength"] = relative_drop(out["error_before"], out["error_at_hidden_strength"])
         out["expected_error_drop"] = outcome.expected_error_drop
         if case.effect in OUTSIDE_MECHANISMS:   # the user's next turn of the loop: diagnose the scene with the effect added
             second = diagnose(outcome.scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds,
@@ -570,7 +573,8 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
         "top1_accuracy_resolvable": float(np.mean([r["correct"] for r in resolvable])) if resolvable else None,
         "resolvable_cases": len(resolvable),
         **{f"median_{key}": median_of(key) for key in ("error_drop", "error_drop_with_observables", "systematic_error_drop",
-                                                      "systematic_error_drop_with_observables", "model_error_drop")},
+                                                      "systematic_error_drop_with_observables", "model_error_drop",
+                                                      "error_drop_at_hidden_strength")},
         "within_noise_after_add_effect": float(np.mean([r["error_after"] <= r["noise_level"] for r in named])) if named else None,
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
         "top1_accuracy_detectable": float(np.mean([r["correct"] for r in detectable])) if detectable else None,
