@@ -200,7 +200,7 @@ def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_n
              "candidates": [row]}
     second = {"verdict": {"kind": "unexplained", "regime": "yield", "text": "unexplained residual in regime yield"},
               "candidates": []}
-    diagnosed, fitted = [], []
+    diagnosed, fitted, truths = [], [], []
 
     def fake_diagnose(scene, targets, candidates=None, **options):
         diagnosed.append((scene, list(candidates)))
@@ -217,7 +217,7 @@ def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_n
             return 0.04
 
         def error_against(self, truth):
-            assert truth.overrides == {"effects.bond_plasticity.yield_ratio": 0.44}
+            truths.append(truth.overrides)
             return 0.04 if self is before else 0.01
 
     class Truth:   # the model with the hidden effect at its hidden strength
@@ -253,7 +253,9 @@ def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_n
     assert "loop" not in library and len(diagnosed) == 1 and library["correct"]
     assert library["model_error_drop"] == pytest.approx(0.75)   # against the model with the hidden effect: 0.04 -> 0.01
     assert library["error_drop_at_hidden_strength"] == pytest.approx(0.2)   # the data against that model: 0.05 -> 0.04
-    assert "model_error_drop" not in out                          # an outside case has no library model of its truth
+    # an outside case: how much of the mechanism's own change the library effect added in its place reproduces
+    assert out["model_error_drop"] == pytest.approx(0.75) and out["error_drop_at_hidden_strength"] == pytest.approx(0.2)
+    assert truths == [{"effects.outside_shear_weak_bonds.weakening": 0.44}] * 2 + [{"effects.bond_plasticity.yield_ratio": 0.44}] * 2
 
 
 def test_a_different_draw_seed_draws_disjoint_specimens_and_too_many_replicates_are_refused(tmp_path):

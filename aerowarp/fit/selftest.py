@@ -7,7 +7,10 @@ area (:data:`AS_MADE_FEATURES`). The design has three tests
 (§6.1): a cyclic compression at the reference rate and room temperature (unloading loops, into the
 granular regime past 60 %), a monotonic test at 100x the reference rate, and one at -196 °C. The
 model (same scene, its own structure seed, no effect) is then diagnosed against the data; where an
-effect is named it is added (fitted) and the error before and after is recorded. Mechanisms outside the
+effect is named it is added (fitted) and the error before and after is recorded, with two yardsticks free of the
+fit: the *model error*, the model before and after against the simulator with the hidden mechanism at its hidden
+strength on the model's own seeds (common random numbers: no data noise, no seed scatter), and the error that
+simulator itself has against the data, the least any fit can reach (``error_at_hidden_strength``). Mechanisms outside the
 library (:data:`OUTSIDE_MECHANISMS`: softer ball shear stiffness, shear-weak bonds and lubricated platens,
 registered only to make data, and more uniform particles) check that a mechanism no candidate has is reported
 as an unexplained residual, in a regime where its own noise-free signature (after projecting out the base
@@ -447,14 +450,15 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
         out["systematic_error_drop_with_observables"] = relative_drop(outcome.before.systematic_error(observables=True),
                                                                       outcome.after.systematic_error(observables=True))
         out["fitted_strength"] = outcome.strength
-        if case.effect not in OUTSIDE_MECHANISMS:   # the model's own error: against the model with the hidden effect
-            truth = compare(scene, targets, executor, overrides=hidden_overrides(scene, case.effect, case.strength),
-                            model_seeds=model_seeds)
-            out["model_error_before"], out["model_error_after"] = outcome.before.error_against(truth), outcome.after.error_against(truth)
-            out["model_error_drop"] = relative_drop(out["model_error_before"], out["model_error_after"])
-            # the best any fit of the effect can do against these data: the model at the hidden strength itself
-            out["error_at_hidden_strength"] = truth.error()
-            out["error_drop_at_hidden_strength"] = relative_drop(out["error_before"], out["error_at_hidden_strength"])
+        # the model's own error: against the model with the hidden mechanism (for one outside the library, how much of
+        # its change the added library effect reproduces), and the error that model has against these data, the best
+        # any fit can do
+        truth = compare(scene, targets, executor, overrides=hidden_overrides(scene, case.effect, case.strength),
+                        model_seeds=model_seeds)
+        out["model_error_before"], out["model_error_after"] = outcome.before.error_against(truth), outcome.after.error_against(truth)
+        out["model_error_drop"] = relative_drop(out["model_error_before"], out["model_error_after"])
+        out["error_at_hidden_strength"] = truth.error()
+        out["error_drop_at_hidden_strength"] = relative_drop(out["error_before"], out["error_at_hidden_strength"])
         out["expected_error_drop"] = outcome.expected_error_drop
         if case.effect in OUTSIDE_MECHANISMS:   # the user's next turn of the loop: diagnose the scene with the effect added
             second = diagnose(outcome.scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds,
@@ -523,7 +527,8 @@ def outside_outcome(result: dict, signature: list[dict] | None) -> dict:
     Where the first verdict named a library effect, the case also holds the loop's next turn (``result["loop"]``: the
     diagnosis of the scene with that effect added), judged the same way under "loop": whether the user who adds the
     named effect is then told that something beyond it is missing, and where. For a mechanism the design cannot see,
-    adding anything was already wrong, so its loop is right only if its first verdict was."""
+    adding anything was already wrong, so its loop is right only if its first verdict was. ``model_error_drop``: how
+    much of the mechanism's own change of the model the added library effect reproduces (None: nothing added)."""
     right = None if signature is None else right_regimes(signature)
     detectable = right != []
 
@@ -536,6 +541,7 @@ def outside_outcome(result: dict, signature: list[dict] | None) -> dict:
     loop = result.get("loop")
     return {"case": result["case"], "mechanism": result["hidden"], "verdict": result["verdict"], "regime": result["regime"],
             "detectable": detectable, "right_regimes": right, "signature": signature, "correct": correct,
+            "model_error_drop": result.get("model_error_drop"),
             "loop": None if loop is None else {"added": loop["added"], "verdict": loop["verdict"], "regime": loop["regime"],
                                                 "correct": judged(loop["verdict"], loop["regime"]) if detectable else correct}}
 
