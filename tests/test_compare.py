@@ -224,3 +224,31 @@ def test_diagnose_refuses_a_bad_count_or_level_before_writing(tmp_path, capsys, 
                  "--executor", "serial", "--no-cache", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert option in err and why in err and not out.exists()
+
+
+def test_add_effect_says_where_its_fit_stops_at_the_bound_of_the_strengths_range(monkeypatch):
+    """Data that ask for ever more bond plasticity stop the fit at the yield ratio's bound, and the report says the
+    data want more than the effect can give; a misfit whose least lies inside the range gets no such line."""
+    from aerowarp.fit import add_effect as module
+
+    class Compared:   # the model at one yield ratio [1]
+        def __init__(self, overrides):
+            self.ratio = (overrides or {}).get("effects.bond_plasticity.yield_ratio", 1.0)
+
+        def error(self):
+            return self.ratio
+
+    class Scene:
+        def with_overrides(self, overrides):
+            return overrides
+
+    monkeypatch.setattr(module, "compare", lambda scene, targets, executor, overrides=None, model_seeds=1: Compared(overrides))
+    monkeypatch.setattr(module, "chi2", lambda comparison: comparison.ratio)   # the lower the ratio, the better
+    outcome = module.add_effect(Scene(), "bond_plasticity", [], None)
+    assert outcome.strength == outcome.bound_reached == 0.01
+    assert outcome.scene == {"effects.bond_plasticity.yield_ratio": 0.01}
+    (line,) = outcome.bound_lines()
+    assert "yield_ratio stopped at the bound of its range (0.01)" in line and "aerowarp diagnose" in line
+    monkeypatch.setattr(module, "chi2", lambda comparison: (comparison.ratio - 0.5) ** 2)
+    inside = module.add_effect(Scene(), "bond_plasticity", [], None)
+    assert inside.strength == pytest.approx(0.5) and inside.bound_reached is None and inside.bound_lines() == []

@@ -255,6 +255,7 @@ def test_an_outside_case_that_names_a_library_effect_adds_it_and_diagnoses_the_n
     assert library["error_drop_at_hidden_strength"] == pytest.approx(0.2)   # the data against that model: 0.05 -> 0.04
     # an outside case: how much of the mechanism's own change the library effect added in its place reproduces
     assert out["model_error_drop"] == pytest.approx(0.75) and out["error_drop_at_hidden_strength"] == pytest.approx(0.2)
+    assert out["fitted_at_bound"] is False                         # 0.44, inside the yield ratio's range
     assert truths == [{"effects.outside_shear_weak_bonds.weakening": 0.44}] * 2 + [{"effects.bond_plasticity.yield_ratio": 0.44}] * 2
 
 

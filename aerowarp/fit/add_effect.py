@@ -5,7 +5,8 @@ over the effect's bounds: a coarse scan of multiples of the probe strength (0.25
 parabolic refinement around the best point (each evaluation simulates every test, on the model's
 structure seed). With ``retune``, one Gauss-Newton step on the named base parameters follows (their
 sensitivities by finite differences), kept only if it lowers chi^2. The error before and after is
-reported per test and per regime, and the new scene is written as TOML. Given the drop the diagnosis expected
+reported per test and per regime, and the new scene is written as TOML. A fit that stops at the end of the
+strength's range is flagged (:meth:`AddEffectOutcome.bound_lines`). Given the drop the diagnosis expected
 (its candidate row's ``expected_error_before`` -> ``expected_error_after``), the report says how much of it the fit
 achieved: an effect that removes far less than expected may stand in for a mechanism outside the library that acts
 like it, and the next diagnosis of the new scene says what is left.
@@ -43,6 +44,8 @@ class AddEffectOutcome:
     scene: object
     expected_error_drop: float | None = None
     """The fraction [1] of the error the diagnosis expected the effect to remove (None: not given)."""
+    bound_reached: float | None = None
+    """The bound of the strength's range [its unit] the fit stopped at, on the effect's side of null (None: inside)."""
 
     def summary(self) -> dict:
         """JSON-ready errors before/after by test, regime, feature and observable."""
@@ -54,13 +57,15 @@ class AddEffectOutcome:
                 "systematic_error_before": self.before.systematic_error(), "systematic_error_after": self.after.systematic_error(),
                 **{f"by_{key[:-1]}": {k: {"before": before[key][k]["relative_rms"], "after": after[key].get(k, {}).get("relative_rms")}
                                       for k in before[key]} for _, key in ERROR_TABLES},   # by_test, by_regime, ...
-                "expected_error_drop": self.expected_error_drop, "evaluations": self.evaluations}
+                "expected_error_drop": self.expected_error_drop, "bound_reached": self.bound_reached,
+                "evaluations": self.evaluations}
 
     def text(self) -> str:
         """The lines printed by ``aerowarp add-effect``."""
         s = self.summary()
         lines = [f"{self.effect}: {self.strength_parameter} = {self.strength:.4g}"
                  + (f"; re-tuned {', '.join(f'{k} = {v:.4g}' for k, v in self.base_changes.items())}" if self.base_changes else "")]
+        lines += self.bound_lines()
         for title, key in ERROR_TABLES:
             for name, e in s[f"by_{key[:-1]}"].items():
                 after = e["after"]
@@ -78,6 +83,15 @@ class AddEffectOutcome:
             lines.append(f"error {verb} from {s['error_all_before']:.3f} to {s['error_all_after']:.3f} "
                          f"(mean relative RMS over tests and observables; noise level {s['noise_level_all']:.3f})")
         return "\n".join(lines)
+
+    def bound_lines(self) -> list[str]:
+        """A warning where the fit stopped at the end of the strength's range: the data ask for more of the effect than it
+        can give, which is what a mechanism outside the library that acts like it looks like."""
+        if self.bound_reached is None:
+            return []
+        return [f"  {self.strength_parameter} stopped at the bound of its range ({self.bound_reached:.4g}): the data ask for "
+                f"more {self.effect} than it can give; a mechanism that acts like it, beyond it, may be what is missing: "
+                "run 'aerowarp diagnose' on the new scene to see what it leaves"]
 
     def shortfall_lines(self, before: float, after: float) -> list[str]:
         """The achieved error drop against the diagnosis's expected one, and a warning where it falls far short."""
@@ -167,8 +181,9 @@ def add_effect(scene, effect_name: str, targets, executor=None, retune: Sequence
         base_changes, after, after_chi2 = _retune(scene, targets, executor, {key: strength}, after, after_chi2, retune, evaluations,
                                                    model_seeds)
     new_scene = scene.with_overrides({key: strength} | base_changes) if strength != effect.null else scene.with_overrides(base_changes)
+    far = hi if effect.probe > effect.null else lo
     return AddEffectOutcome(effect.name, effect.strength, strength, base_changes, before, after, evaluations, new_scene,
-                            expected_error_drop)
+                            expected_error_drop, bound_reached=far if strength == far else None)
 
 
 def _retune(scene, targets, executor, fixed: dict, current: Comparison, current_chi2: float, names: Sequence[str], evaluations,

@@ -449,7 +449,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
         out["systematic_error_drop"] = relative_drop(out["systematic_error_before"], out["systematic_error_after"])
         out["systematic_error_drop_with_observables"] = relative_drop(outcome.before.systematic_error(observables=True),
                                                                       outcome.after.systematic_error(observables=True))
-        out["fitted_strength"] = outcome.strength
+        out["fitted_strength"], out["fitted_at_bound"] = outcome.strength, outcome.bound_reached is not None
         # the model's own error: against the model with the hidden mechanism (for one outside the library, how much of
         # its change the added library effect reproduces), and the error that model has against these data, the best
         # any fit can do
@@ -528,7 +528,8 @@ def outside_outcome(result: dict, signature: list[dict] | None) -> dict:
     diagnosis of the scene with that effect added), judged the same way under "loop": whether the user who adds the
     named effect is then told that something beyond it is missing, and where. For a mechanism the design cannot see,
     adding anything was already wrong, so its loop is right only if its first verdict was. ``model_error_drop``: how
-    much of the mechanism's own change of the model the added library effect reproduces (None: nothing added)."""
+    much of the mechanism's own change of the model the added library effect reproduces, and ``fitted_at_bound``: whether
+    add-effect's fit stopped at the end of its range, the hint it prints (None: nothing added)."""
     right = None if signature is None else right_regimes(signature)
     detectable = right != []
 
@@ -541,7 +542,7 @@ def outside_outcome(result: dict, signature: list[dict] | None) -> dict:
     loop = result.get("loop")
     return {"case": result["case"], "mechanism": result["hidden"], "verdict": result["verdict"], "regime": result["regime"],
             "detectable": detectable, "right_regimes": right, "signature": signature, "correct": correct,
-            "model_error_drop": result.get("model_error_drop"),
+            "model_error_drop": result.get("model_error_drop"), "fitted_at_bound": result.get("fitted_at_bound"),
             "loop": None if loop is None else {"added": loop["added"], "verdict": loop["verdict"], "regime": loop["regime"],
                                                 "correct": judged(loop["verdict"], loop["regime"]) if detectable else correct}}
 
