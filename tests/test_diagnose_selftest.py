@@ -53,6 +53,7 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
                             "median_error_drop_with_observables", "median_systematic_error_drop",
                             "median_systematic_error_drop_with_observables", "median_model_error_drop",
                             "median_error_drop_at_hidden_strength", "within_noise_after_add_effect",
+                            "within_noise_at_hidden_strength",
                             "false_positive_rate", "outside"}
     assert all(c["noise_level"] > 0 for c in cases if "error_after" in c)
     assert all(c["systematic_error_after"] <= c["error_after"] for c in cases if "error_after" in c)
@@ -68,14 +69,20 @@ def test_an_error_drop_is_the_share_removed_and_none_where_nothing_was_left_to_r
     assert relative_drop(0.0, 0.04) is None
     cases = [{"hidden": "cryogenic_bonds", "correct": True, "error_drop": 0.5, "error_drop_with_observables": 0.4,
               "systematic_error_drop": 0.9, "systematic_error_drop_with_observables": 0.8, "error_after": 0.03,
-              "noise_level": 0.04},
+              "noise_level": 0.04, "error_at_hidden_strength": 0.05},
              {"hidden": "bond_plasticity", "correct": True, "error_drop": -0.8, "error_drop_with_observables": 0.1,
               "systematic_error_drop": None, "systematic_error_drop_with_observables": 0.6, "error_after": 0.05,
-              "noise_level": 0.03}]
+              "noise_level": 0.03, "error_at_hidden_strength": 0.02},
+             {"hidden": "rolling_resistance", "correct": True, "error_drop": 0.2, "error_drop_with_observables": 0.2,
+              "systematic_error_drop": 0.3, "systematic_error_drop_with_observables": 0.3, "error_after": 0.02,
+              "noise_level": 0.03}]   # from before the error at the hidden strength was recorded
     summary = summarize(cases)
-    assert summary["median_systematic_error_drop"] == pytest.approx(0.9)
-    assert summary["median_systematic_error_drop_with_observables"] == pytest.approx(0.7)
-    assert summary["median_error_drop"] == pytest.approx(-0.15)
+    assert summary["median_systematic_error_drop"] == pytest.approx(0.6)
+    assert summary["median_systematic_error_drop_with_observables"] == pytest.approx(0.6)
+    assert summary["median_error_drop"] == pytest.approx(0.2)
+    # within the noise: the fitted model in 2 of 3 cases, the model at the hidden strength in 1 of the 2 that have it
+    assert summary["within_noise_after_add_effect"] == pytest.approx(2 / 3)
+    assert summary["within_noise_at_hidden_strength"] == pytest.approx(0.5)
 
 
 @pytest.mark.slow

@@ -560,6 +560,11 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
         values = [r[key] for r in named if r.get(key) is not None]
         return float(np.median(values)) if values else None
 
+    def share_within_noise(key: str) -> float | None:
+        """The share [1] of the named cases that have the error ``key`` whose ``key`` is within their noise level."""
+        values = [r[key] <= r["noise_level"] for r in named if r.get(key) is not None]
+        return float(np.mean(values)) if values else None
+
     resolvable = [r for r in effect_cases if r["hidden"] not in r.get("not_resolvable", [])]
     traced = [r for r in effect_cases if "detectable" in r]
     detectable = [r for r in traced if r["detectable"]]
@@ -582,7 +587,8 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
         **{f"median_{key}": median_of(key) for key in ("error_drop", "error_drop_with_observables", "systematic_error_drop",
                                                       "systematic_error_drop_with_observables", "model_error_drop",
                                                       "error_drop_at_hidden_strength")},
-        "within_noise_after_add_effect": float(np.mean([r["error_after"] <= r["noise_level"] for r in named])) if named else None,
+        "within_noise_after_add_effect": share_within_noise("error_after"),
+        "within_noise_at_hidden_strength": share_within_noise("error_at_hidden_strength"),
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
         "top1_accuracy_detectable": float(np.mean([r["correct"] for r in detectable])) if detectable else None,
         "detectable_cases": len(detectable) if traced else None,
