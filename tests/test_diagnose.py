@@ -203,7 +203,10 @@ def test_a_significant_candidate_that_explains_what_the_first_does_and_more_is_n
 def test_a_significant_candidate_that_leaves_no_residual_comes_before_one_that_leaves_one():
     """Seed 10's densification stiffening: rolling resistance ranks first (t = 5.7) and leaves a densification level at
     corrected p 1e-9; densification stiffening (t = 5.5) leaves nothing at the guard level, and is named, saying why.
-    Where every significant candidate leaves a residual, or the first leaves none, the order stands."""
+    Where every significant candidate leaves a residual, or the first leaves none, the order stands; and where the
+    first stays significant once the quiet one is fitted (seed 25's shear-weak bonds: bond plasticity, t = 18.2,
+    against a rolling resistance of t = 4.1 whose fit leaves no one segment significant), the quiet one has not
+    explained the data, and the order stands too."""
     left = {"regime": "densification", "test": "cyclic_rt_r0", "quantity": "stress_pa", "shape": "level", "t": 7.0,
             "p_corrected": 1e-9}
     quiet = dict(left, t=2.0, p_corrected=0.4)
@@ -215,17 +218,24 @@ def test_a_significant_candidate_that_leaves_no_residual_comes_before_one_that_l
     def after(table):
         return lambda row: table[row["effect"]]
 
-    ranked, segments = complete_first(rows(), after({"rolling": [left], "rate": [], "densify": [quiet]}), 0.01)
+    def given(p):   # the test of the first-ranked once the other is fitted; any other pair is not significant
+        return lambda row, fitted: {"t": 3.0, "p": p if (row["effect"], fitted["effect"]) == ("rolling", "densify") else 0.5}
+
+    absorbed = given(0.3)
+    ranked, segments = complete_first(rows(), after({"rolling": [left], "rate": [], "densify": [quiet]}), absorbed, 0.01)
     assert [row["effect"] for row in ranked] == ["densify", "rolling", "rate"] and segments == [quiet]
     assert ranked[0]["complete_over"] == {"effect": "rolling", "t": 5.7, "segment": left}
     assert complete_note({"kind": "effect", "effect": "densify"}, ranked) == (
         "; rolling ranks first (t = 5.7) but leaves a residual in regime densification (cyclic_rt_r0, level, t = 7.0), "
         "and densify (t = 5.5) leaves none")
     for table in ({"rolling": [left], "rate": [], "densify": [left]}, {"rolling": [quiet], "rate": [], "densify": []}):
-        kept, segments = complete_first(rows(), after(table), 0.01)
+        kept, segments = complete_first(rows(), after(table), absorbed, 0.01)
         assert [row["effect"] for row in kept] == ["rolling", "rate", "densify"] and segments == table["rolling"]
         assert complete_note({"kind": "effect", "effect": "rolling"}, kept) == ""
-    assert complete_first([dict(row, significant=False) for row in rows()], after({}), 0.01)[1] is None
+    kept, segments = complete_first(rows(), after({"rolling": [left], "rate": [], "densify": [quiet]}), given(1e-4), 0.01)
+    assert [row["effect"] for row in kept] == ["rolling", "rate", "densify"] and segments == [left]
+    assert "complete_over" not in kept[2]
+    assert complete_first([dict(row, significant=False) for row in rows()], after({}), absorbed, 0.01)[1] is None
 
 
 def test_candidates_are_corrected_for_their_number_by_min_p_between_the_raw_p_value_and_bonferroni():

@@ -56,11 +56,12 @@ Method (linear, with common random numbers):
    cubic of what the fit leaves (fixed directions, the fitted columns projected out) are t-tested the
    same way, Bonferroni over all segments;
 7. verdict: the best candidate (the first-ranked, or where that one leaves a significant segment the next
-   significant one that leaves none, :func:`complete_first`) when it is significant and no segment stays
-   significant after it is added (those segments' noise counts the candidate's own signature noise times its fitted coefficient,
-   :func:`fitted_signature_term`: what fitting a noisy signature leaves of a real effect); "unexplained
-   residual in regime X" (or "in feature X") when a segment (X its regime) stays significant after the best candidate, or is
-   significant after the base re-tune while no candidate is; else "no significant
+   significant one that leaves none and takes what the first explains, :func:`complete_first`) when it is
+   significant and no segment stays significant after it is added (those segments' noise counts the
+   candidate's own signature noise times its fitted coefficient, :func:`fitted_signature_term`: what fitting a
+   noisy signature leaves of a real effect); "unexplained residual in regime X" (or "in feature X") when a
+   segment (X its regime) stays significant after the best candidate, or is significant after the base re-tune
+   while no candidate is; else "no significant
    missing effect", naming the candidates the design cannot resolve and, from their ``shows_in``, the tests
    the dataset lacks in which they would show. A named candidate whose size the first-order model cannot
    predict (beyond ``FIRST_ORDER_REACH`` probe strengths, or a predicted error that rises) is flagged, and one
@@ -174,12 +175,15 @@ def encompassing_first(rows: list[dict], given, alpha: float) -> list[dict]:
     return rows
 
 
-def complete_first(rows: list[dict], segments_after_of, guard_alpha: float) -> tuple[list[dict], list[dict] | None]:
+def complete_first(rows: list[dict], segments_after_of, given, guard_alpha: float) -> tuple[list[dict], list[dict] | None]:
     """Step 7's choice among the significant candidates: where the first, A, leaves a significant residual segment
     (``segments_after_of(row)``: step 6 once the base and that row are fitted; corrected p < ``guard_alpha``) and another
-    significant one, B (in rank order), leaves none, B comes first: one effect that explains all of the data before one
-    that leaves a residual. B's row then carries A and the segment A left under "complete_over". Returns (rows, the
-    segments after the first; None where no candidate is significant)."""
+    significant one, B (in rank order), leaves none and leaves nothing of what A explains (A once B is fitted,
+    ``given(a, b)``, not significant at ``guard_alpha``), B comes first: one effect that explains all of the data
+    before one that leaves a residual. Without the second condition a weak B whose fit spreads A's signal thinly
+    over many segments, none significant alone, would pass for complete. B's row then carries A and the segment A
+    left under "complete_over". Returns (rows, the segments after the first; None where no candidate is
+    significant)."""
     if not rows or not rows[0]["significant"]:
         return rows, None
     first = segments_after_of(rows[0])
@@ -189,7 +193,7 @@ def complete_first(rows: list[dict], segments_after_of, guard_alpha: float) -> t
         if not other["significant"]:
             continue
         segments = segments_after_of(other)
-        if not segments or segments[0]["p_corrected"] >= guard_alpha:
+        if (not segments or segments[0]["p_corrected"] >= guard_alpha) and given(rows[0], other)["p"] >= guard_alpha:
             other["complete_over"] = {"effect": rows[0]["effect"], "t": rows[0]["t"], "segment": first[0]}
             return [other] + [row for row in rows if row is not other], segments
     return rows, first
@@ -486,7 +490,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
         return residual_segments(blocks, whiten, basis_after, z, noise_after)
 
     rows = encompassing_first(rows, given, alpha)
-    rows, segments_after = complete_first(rows, segments_after_of, guard_alpha)
+    rows, segments_after = complete_first(rows, segments_after_of, given, guard_alpha)
     groups = ambiguity_groups(rows, ambiguity_chi2, designs_present, lambda row, fitted: given(row, fitted)["p"] < alpha)
     for row in rows:
         for scratch in ("_ps", "_s", "_sided"):
