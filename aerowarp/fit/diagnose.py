@@ -178,7 +178,7 @@ def encompassing_first(rows: list[dict], given, alpha: float) -> list[dict]:
 def complete_first(rows: list[dict], segments_after_of, given, guard_alpha: float) -> tuple[list[dict], list[dict] | None]:
     """Step 7's choice among the significant candidates: where the first, A, leaves a significant residual segment
     (``segments_after_of(row)``: step 6 once the base and that row are fitted; corrected p < ``guard_alpha``) and another
-    significant one, B (in rank order), leaves none and leaves nothing of what A explains (A once B is fitted,
+    significant one, B (in rank order), leaves none and takes what A explains (A once B is fitted,
     ``given(a, b)``, not significant at ``guard_alpha``), B comes first: one effect that explains all of the data
     before one that leaves a residual. Without the second condition a weak B whose fit spreads A's signal thinly
     over many segments, none significant alone, would pass for complete. B's row then carries A and the segment A
