@@ -63,7 +63,9 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
 
 def test_an_error_drop_is_the_share_removed_and_none_where_nothing_was_left_to_remove():
     """The error beyond the noise can be 0 before add-effect (a bond plasticity whose evidence lies in the broken
-    bonds, its stress error already within the noise): no share of it can be removed, so the median skips it."""
+    bonds, its stress error already within the noise): no share of it can be removed, so the median skips it. The
+    shares within the noise count only the cases that have the error (one from before the error at the hidden
+    strength was recorded has none)."""
     assert relative_drop(0.2, 0.05) == pytest.approx(0.75)
     assert relative_drop(0.02, 0.05) == pytest.approx(-1.5)
     assert relative_drop(0.0, 0.04) is None

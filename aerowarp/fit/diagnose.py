@@ -61,13 +61,12 @@ Method (linear, with common random numbers):
    candidate's own signature noise times its fitted coefficient, :func:`fitted_signature_term`: what fitting a
    noisy signature leaves of a real effect); "unexplained residual in regime X" (or "in feature X") when a
    segment (X its regime) stays significant after the best candidate, or is significant after the base re-tune
-   while no candidate is; else "no significant
-   missing effect", naming the candidates the design cannot resolve and, from their ``shows_in``, the tests
-   the dataset lacks in which they would show. A named candidate whose size the first-order model cannot
-   predict (beyond ``FIRST_ORDER_REACH`` probe strengths, or a predicted error that rises) is flagged, and one
-   whose fitted size is below ``FIRST_ORDER_FLOOR`` probe strengths is not named at all (a secant signature from
-   null to the probe says nothing about a threshold effect at a few per cent of it); an
-   "unexplained residual" verdict says whether any candidate could explain its segment within that reach
+   while no candidate is; else "no significant missing effect", naming the candidates the design cannot resolve
+   and, from their ``shows_in``, the tests the dataset lacks in which they would show. A named candidate whose
+   size the first-order model cannot predict (beyond ``FIRST_ORDER_REACH`` probe strengths, or a predicted error
+   that rises) is flagged, and one whose fitted size is below ``FIRST_ORDER_FLOOR`` probe strengths is not named
+   at all (a secant signature from null to the probe says nothing about a threshold effect at a few per cent of
+   it); an "unexplained residual" verdict says whether any candidate could explain its segment within that reach
    (``candidates_on_segment``): if none can, the missing mechanism acts on that quantity
    (:mod:`aerowarp.fit.verdict`); one left after the best candidate (or, where none was significant, beside the
    top-ranked one, :func:`leftover_candidate`) that the candidate alone explains there, at about its size over all
