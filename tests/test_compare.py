@@ -37,14 +37,15 @@ def test_a_scene_compared_with_its_own_simulation_has_zero_error(tmp_path):
     records = run_scenes([scene.with_overrides(_test_overrides(t)) for t in designs])
     for test, record in zip(designs, records):
         csv = tmp_path / f"{test['id']}.csv"
-        names = ("strain", "stress_pa", "lateral_strain", "broken_bond_fraction")     # stress and two observables
+        names = ("strain", "stress_pa", "lateral_strain", "broken_bond_fraction", "shear_broken_bond_fraction")   # and observables
         csv.write_text(",".join(names) + "\n" + "".join(",".join(repr(float(v)) for v in row) + "\n"
                                                        for row in zip(*(record["curve"][n] for n in names))))
         tests.append(f'[[test]]\nid = "{test["id"]}"\nkind = "{test["kind"]}"\nstrain_rate_per_s = {test["strain_rate_per_s"]}\n'
                      f'temperature_c = {test["temperature_c"]}\ncurve = "{csv.name}"\n')
     (tmp_path / "dataset.toml").write_text('name = "self"\n' + "\n".join(tests))
     targets = load_targets(tmp_path / "dataset.toml")
-    assert [b.quantity for b in targets[0].blocks] == ["stress_pa", "lateral_strain", "broken_bond_fraction"]
+    assert [b.quantity for b in targets[0].blocks] == ["stress_pa", "lateral_strain", "broken_bond_fraction",
+                                                       "shear_broken_bond_fraction"]
     assert all(np.array_equal(b.labels, targets[0].blocks[0].labels) for b in targets[0].blocks)   # the stress's regimes
     comparison = compare(scene, targets)
     for block, residual in zip(comparison.blocks, comparison.residuals):

@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from aerowarp.dem.kernels import C_CONTACTS
 from aerowarp.dem.model import Model
 from aerowarp.dem.params import Material
 from aerowarp.dem.solver import Solver
@@ -65,7 +66,7 @@ def test_energy_is_conserved_without_damping():
         energies.append(elastic_energy(model, state, solver))
     energies = np.array(energies)
     start, end = energies[:500].mean(), energies[-500:].mean()
-    assert state.bond_mode.numpy().max() == 0 and int(solver.counters()[2]) == 0   # elastic, no contacts
+    assert state.bond_mode.numpy().max() == 0 and int(solver.counters()[C_CONTACTS]) == 0   # elastic, no contacts
     assert abs(end - start) / start < 1e-3
     assert np.ptp(energies) / start < 0.05      # leapfrog: bounded oscillation of the half-step KE
 
@@ -96,7 +97,7 @@ def test_linear_and_angular_momentum_are_conserved():
     contacts = 0
     for _ in range(4000):
         solver.step()
-        contacts = max(contacts, int(solver.counters()[2]))
+        contacts = max(contacts, int(solver.counters()[C_CONTACTS]))
     p1, l1 = momenta(model, state)
     assert contacts > 0
     scale_p = np.linalg.norm(model.mass_np[:, None] * np.abs(v), axis=1).sum()

@@ -6,6 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from aerowarp.dem.kernels import C_CONTACTS
 from aerowarp.dem.model import Model
 from aerowarp.dem.params import Material
 from aerowarp.dem.solver import Solver
@@ -42,7 +43,7 @@ def test_null_values_are_bit_identical_even_when_evaluated():
     scaled = dataclasses.replace(BASE, bond_stiffness_scale=1.0, bond_strength_scale=1.0, contact_stiffening=0.0,
                                  density_scale=1.0)
     x2, w2, _ = trajectory(scaled, force_effects=True)
-    assert int(s0.counters()[2]) > 0                         # contacts were active
+    assert int(s0.counters()[C_CONTACTS]) > 0                         # contacts were active
     assert np.array_equal(x0, x1) and np.array_equal(w0, w1)
     assert np.array_equal(x0, x2) and np.array_equal(w0, w2)
 

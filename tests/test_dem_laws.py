@@ -8,6 +8,7 @@ import pytest
 import warp as wp
 
 from aerowarp.dem import laws
+from aerowarp.dem.kernels import C_BROKEN, C_SHEAR_BROKEN
 from aerowarp.dem.model import Model
 from aerowarp.dem.params import Material
 from aerowarp.dem.solver import Solver
@@ -124,7 +125,7 @@ def test_bond_breaks_in_tension_at_sigma_c(factor, broken):
     assert state.bond_ratio.numpy()[0] == pytest.approx(factor, rel=1e-9)
     if broken:   # a broken bond carries nothing; the balls are apart, so no contact either
         assert np.all(force_on_b(model, state, (0, 0, 0)) == 0.0)
-        assert int(solver.counters()[1]) == 1
+    assert (int(solver.counters()[C_BROKEN]), int(solver.counters()[C_SHEAR_BROKEN])) == ((1, 0) if broken else (0, 0))
 
 
 @pytest.mark.parametrize("factor,broken", [(0.99, False), (1.01, True)])
@@ -136,6 +137,8 @@ def test_bond_breaks_in_shear_at_tau_c(factor, broken):
     solver.step()
     assert state.bond_mode.numpy()[0] == (laws.MODE_SHEAR if broken else 0)
     assert state.bond_ratio.numpy()[0] == pytest.approx(factor, rel=1e-9)
+    # a shear break is counted among all the breaks and among the shear ones (the AE shear-crack observable)
+    assert (int(solver.counters()[C_BROKEN]), int(solver.counters()[C_SHEAR_BROKEN])) == ((1, 1) if broken else (0, 0))
 
 
 def test_contact_bond_breaks_at_its_force_strength():

@@ -333,6 +333,28 @@ def test_the_densification_design_adds_a_compression_to_the_failure_strain(tmp_p
     assert {"stress_pa", "lateral_strain", "broken_bond_fraction"} <= {b.quantity for b in densification.blocks}
 
 
+def test_synthetic_data_can_count_the_shear_cracks_and_shear_weak_bonds_break_in_shear(tmp_path):
+    """Asked for, the synthetic curves carry the AE shear-crack fraction: a part of the broken-bond fraction, which
+    the bonds weak in shear (outside the library) raise towards all of it."""
+    from aerowarp.fit.compare import load_targets
+    scene = model_scene(model_table(particles=150))
+    observed = ("broken_bond_fraction", "shear_broken_bond_fraction")
+
+    def shear_share(effect, strength):
+        case = selftest.Case(0, effect, strength, data_seed=selftest.DATA_SEED_BASE)
+        dataset = selftest.write_dataset(tmp_path / str(effect), case, scene, None, replicates=2, observed=observed,
+                                         design=(selftest.DESIGN[2],), noise_rel=0.0)
+        blocks = {b.quantity: b for b in load_targets(dataset)[0].blocks}
+        assert set(observed) <= set(blocks)
+        broken, shear = blocks["broken_bond_fraction"].measured, blocks["shear_broken_bond_fraction"].measured
+        assert np.all(shear <= broken + 1e-12) and broken[-1] > 0
+        return shear[-1] / broken[-1]
+
+    with outside_registered():
+        null, weak = shear_share(None, 0.0), shear_share(selftest.SHEAR_WEAK_BONDS, 0.6)
+    assert 0.0 < null < 0.7 < weak <= 1.0      # 0.53 and 0.87 on these specimens
+
+
 def test_the_selftest_cli_passes_the_design_verdicts_only_and_paired(monkeypatch, capsys):
     seen = {}
 

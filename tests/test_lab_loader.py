@@ -156,10 +156,10 @@ def test_api_raises_input_error_not_a_traceback(tmp_path):
     assert "thickness_m" in str(error.value) and ":5" in str(error.value)
 
 
-def _observable_dataset(folder: Path, kind: str, fraction_end: float) -> Path:
+def _observable_dataset(folder: Path, kind: str, fraction_end: float, shear_end: float = 0.25) -> Path:
     strain = np.linspace(0.0, 0.3, 6).tolist()
-    rows = "".join(f"{e!r},{1e8 * e!r},{0.2 * e!r},{fraction_end * e / 0.3!r}\n" for e in strain)
-    (folder / "c.csv").write_text("strain,stress_pa,lateral_strain,broken_bond_fraction\n" + rows)
+    rows = "".join(f"{e!r},{1e8 * e!r},{0.2 * e!r},{fraction_end * e / 0.3!r},{shear_end * e / 0.3!r}\n" for e in strain)
+    (folder / "c.csv").write_text("strain,stress_pa,lateral_strain,broken_bond_fraction,shear_broken_bond_fraction\n" + rows)
     extra = 'span_m = 0.05\nwidth_m = 0.01\nthickness_m = 0.005\n' if kind == "flexure" else ""
     (folder / "dataset.toml").write_text(f'name = "obs"\n[[test]]\nid = "c"\nkind = "{kind}"\n{extra}curve = "c.csv"\n')
     return folder / "dataset.toml"
@@ -167,14 +167,16 @@ def _observable_dataset(folder: Path, kind: str, fraction_end: float) -> Path:
 
 def test_curve_observables_are_read_beside_the_stress(tmp_path):
     test = load_dataset(_observable_dataset(tmp_path, "compression", 0.4)).tests[0]
-    assert set(test.observables) == {"lateral_strain", "broken_bond_fraction"}
+    assert set(test.observables) == {"lateral_strain", "broken_bond_fraction", "shear_broken_bond_fraction"}
     assert test.observables["lateral_strain"][-1] == pytest.approx(0.06)
     assert test.observables["broken_bond_fraction"][-1] == pytest.approx(0.4)
+    assert test.observables["shear_broken_bond_fraction"][-1] == pytest.approx(0.25)
 
 
-@pytest.mark.parametrize("kind,fraction_end,field", [("compression", 1.5, "broken_bond_fraction"),
-                                                     ("flexure", 0.4, "lateral_strain")])
-def test_bad_curve_observables_name_the_column(tmp_path, kind, fraction_end, field):
+@pytest.mark.parametrize("kind,fraction_end,shear_end,field", [("compression", 1.5, 0.25, "broken_bond_fraction"),
+                                                               ("compression", 0.4, -0.1, "shear_broken_bond_fraction"),
+                                                               ("flexure", 0.4, 0.25, "lateral_strain")])
+def test_bad_curve_observables_name_the_column(tmp_path, kind, fraction_end, shear_end, field):
     with pytest.raises(InputError) as error:
-        load_dataset(_observable_dataset(tmp_path, kind, fraction_end))
+        load_dataset(_observable_dataset(tmp_path, kind, fraction_end, shear_end))
     assert error.value.field == field and "c.csv" in str(error.value)

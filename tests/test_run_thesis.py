@@ -47,6 +47,12 @@ def test_bonds_break_and_are_logged_as_events(result):
     steps = [e["step"] for e in breaks]
     assert steps == sorted(steps)
     assert any(e["kind"] == "detachment" and e["size"] >= 1 for e in result.events)
+    # the curve's fractions count the same breaks: all of them, and the shear ones apart (the AE shear cracks)
+    shear = sum(e["mode"] == "shear" for e in breaks)
+    assert 0 < shear < len(breaks)
+    assert result.curve["broken_bond_fraction"][-1] == pytest.approx(len(breaks) / s["bonds_initial"])
+    assert result.curve["shear_broken_bond_fraction"][-1] == pytest.approx(shear / s["bonds_initial"])
+    assert np.all(np.diff(result.curve["shear_broken_bond_fraction"]) >= 0)
 
 
 def test_summary_has_the_contract_keys(result, small_scene):

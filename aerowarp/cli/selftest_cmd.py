@@ -37,8 +37,9 @@ def register(subparsers) -> None:
     parser.add_argument("--speed", type=float, default=None, help="platen speed [m/s] instead of the model scene's loading")
     parser.add_argument("--mass-scaling", action="store_true", help="PFC density scaling of the light balls")
     parser.add_argument("--observables", default=DEFAULT_OBSERVED, metavar="NAME,NAME",
-                        help="what the synthetic data measure beside the stress: curve columns, and the as-made specimens' BET "
-                             "surface area ('' for stress only)")
+                        help="what the synthetic data measure beside the stress: curve columns (add shear_broken_bond_fraction "
+                             "for the AE events classed as shear cracks), and the as-made specimens' BET surface area ('' for "
+                             "stress only)")
     parser.add_argument("--flexure", action="store_true",
                         help="the synthetic data also bend a beam (three-point bending to past its peak load)")
     parser.add_argument("--densification", action="store_true",

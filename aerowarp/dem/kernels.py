@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from ..warp_setup import wp
 
-from .laws import (PI, MODE_INTACT, bond_failure_mode, contact_velocity, coulomb_shear_force, ductile_failure,
+from .laws import (PI, MODE_INTACT, MODE_SHEAR, bond_failure_mode, contact_velocity, coulomb_shear_force, ductile_failure,
                    failure_mode, linear_normal_force, local_damping, min_image, parallel_bond_bending_moment,
                    parallel_bond_normal_force, parallel_bond_shear_force, parallel_bond_stresses,
                    parallel_bond_twist_moment, plastic_excess, rolling_resistance_moment, follow_contact_plane, follow_normal, yield_scale)
@@ -33,9 +33,9 @@ PLATEN_SLOTS = 10
 # force on the roller x, z [N]; rollers are rigid cylinders along y (three-point bending)
 R_X, R_Z, R_RADIUS, R_VZ, R_FX, R_FZ = range(6)
 ROLLER_SLOTS = 6
-# slots of the counter array (int32)
-C_STEP, C_BROKEN, C_CONTACTS, C_REBUILD = range(4)
-COUNTER_SLOTS = 4
+# slots of the counter array (int32): step, broken bonds, of them broken in shear, contacts, rebuild flag
+C_STEP, C_BROKEN, C_SHEAR_BROKEN, C_CONTACTS, C_REBUILD = range(5)
+COUNTER_SLOTS = 5
 
 
 @wp.struct
@@ -102,6 +102,14 @@ def apply_pair(a: int, b: int, force_on_b: vec3d, moment_on_b: vec3d, arm_a: vec
     wp.atomic_add(moment, a, -moment_on_b - wp.cross(arm_a, force_on_b))
 
 
+@wp.func
+def count_break(mode: int, counters: wp.array(dtype=wp.int32)):
+    """Count one bond broken in failure ``mode`` (laws.failure_mode): every break, and the shear breaks apart."""
+    wp.atomic_add(counters, C_BROKEN, 1)
+    if mode == MODE_SHEAR:
+        wp.atomic_add(counters, C_SHEAR_BROKEN, 1)
+
+
 @wp.kernel
 def move_platens(platen: wp.array(dtype=f64), counters: wp.array(dtype=wp.int32), p: LawParams):
     """Platen motion for this step: given velocities, or a servo to a force target (mean platen force)."""
@@ -163,7 +171,7 @@ def eval_bonds(bond_a: wp.array(dtype=wp.int32), bond_b: wp.array(dtype=wp.int32
             break_step[k] = counters[C_STEP]
             break_strain[k] = strain_now(platen, p.h0)
             break_position[k] = x[a] + arm_a
-            wp.atomic_add(counters, C_BROKEN, 1)
+            count_break(bond_mode[k], counters)
             fn = wp.max(fn, f64(0.0))
             fs = vec3d()
         pair_fs[k] = fs
@@ -203,7 +211,7 @@ def eval_bonds(bond_a: wp.array(dtype=wp.int32), bond_b: wp.array(dtype=wp.int32
                 break_step[k] = counters[C_STEP]
                 break_strain[k] = strain_now(platen, p.h0)
                 break_position[k] = x[a] + arm_a
-                wp.atomic_add(counters, C_BROKEN, 1)
+                count_break(new_mode, counters)
                 bond_fs[k] = vec3d()
                 bond_mt[k] = vec3d()
                 bond_mb[k] = vec3d()

@@ -26,7 +26,7 @@ class State:
     ``break_step``, ``break_strain`` [1], ``break_position`` [m].
     Platens: ``platen`` (see ``kernels.P_*``) and ``wall_fs_bottom/top`` [N] per ball; rollers (three-point
     bending): ``roller`` (``kernels.R_*`` per roller) and ``roller_count`` (0: the platens load the specimen);
-    ``counters`` (step, broken bonds, contacts, rebuild flag).
+    ``counters`` (step, broken bonds, of them broken in shear, contacts, rebuild flag).
     """
 
     x: wp.array

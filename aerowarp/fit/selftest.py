@@ -46,7 +46,7 @@ import numpy as np
 
 from ..effects.base import Effect, get_effect, list_effects, register_effect
 from ..errors import InputError
-from ..lab.dataset import OBSERVABLE_COLUMNS
+from ..lab.dataset import FRACTION_COLUMNS, OBSERVABLE_COLUMNS
 from ..scene import parse_scene
 from .cache import RunCache
 from .diagnose import DEFAULT_ALPHA, DEFAULT_GUARD_ALPHA
@@ -263,8 +263,11 @@ def correlated_noise(rng, x: np.ndarray, amplitude: float, length: float) -> np.
 REPLICATES = 10
 """Replicate specimens (structure seeds) per synthetic test."""
 OBSERVED = ("lateral_strain", "broken_bond_fraction", "bet_surface_area_m2_per_kg")
-"""What every synthetic dataset measures beside the stress: curve columns (aerowarp.lab.dataset.OBSERVABLE_COLUMNS:
-the lateral strain and the acoustic-emission proxy of broken bonds) and :data:`AS_MADE_FEATURES`; () for stress only."""
+"""What every synthetic dataset measures beside the stress by default: curve columns (aerowarp.lab.dataset.OBSERVABLE_COLUMNS:
+the lateral strain and the acoustic-emission proxy of broken bonds) and :data:`AS_MADE_FEATURES`; () for stress only.
+The AE events classed as shear cracks (``shear_broken_bond_fraction``) are measured only when asked for: with them the
+shear-weak bonds are reported unexplained more often, but a library effect's data can also leave a chance residual
+there (benchmarks/README.md, Diagnosis, Latest)."""
 AS_MADE_FEATURES = {"bet_surface_area_m2_per_kg": "specific_surface_area_initial_m2_per_kg"}
 """Features measured on each specimen before its test (measured name -> the run summary's value on its first row):
 the BET specific surface area of the as-made aerogel (thesis Table 4, 0 % row). A structure that differs from the
@@ -311,8 +314,9 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
         for name in ("stress_pa", *(o for o in observed if o in OBSERVABLE_COLUMNS and test["kind"] != "flexure")):
             values = np.interp(grid, x, np.asarray(record["curve"][name], float))
             columns[name] = values + correlated_noise(rng, grid, noise_rel * float(np.max(np.abs(values))), noise_corr)
-        if "broken_bond_fraction" in columns:
-            columns["broken_bond_fraction"] = np.clip(columns["broken_bond_fraction"], 0.0, 1.0)
+        for name in FRACTION_COLUMNS:
+            if name in columns:
+                columns[name] = np.clip(columns[name], 0.0, 1.0)
         csv = folder / f"{test['id']}_r{r}.csv"
         rows = zip(*columns.values())
         csv.write_text(",".join(columns) + "\n" + "".join(",".join(repr(float(v)) for v in row) + "\n" for row in rows))

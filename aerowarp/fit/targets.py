@@ -38,7 +38,7 @@ OBSERVABLE_FEATURES = {
 """Measured feature -> the simulated curve column (at ``applied_strain``) or summary key it is compared with."""
 ELASTIC_FEATURES = ("poisson_ratio",)
 """Features the simulation reads from the initial linear part (like the modulus): the run goes past it."""
-RESOLUTION = {"lateral_strain": 1e-4, "broken_bond_fraction": 1e-3}
+RESOLUTION = {"lateral_strain": 1e-4, "broken_bond_fraction": 1e-3, "shear_broken_bond_fraction": 1e-3}
 """Smallest meaningful value [1] of an observable curve: the floor of its scale and of its replicate spread,
 so that a curve that stays at zero (no acoustic events in any replicate) still has a finite noise."""
 

@@ -69,11 +69,16 @@ OBSERVABLE_COLUMNS = {
     "lateral_strain": "lateral (radial) strain of the specimen [1], expansion positive (Poisson ratio 0.18, §6.1)",
     "broken_bond_fraction": "cumulative fraction [1] of the interparticle bonds broken (acoustic-emission count over "
                             "its total at failure; Hazzard & Young 2000 compare bond breaks with AE events)",
+    "shear_broken_bond_fraction": "cumulative fraction [1] of the interparticle bonds broken in shear (the AE events "
+                                  "classed as shear cracks by their RA value and average frequency, Ohno & Ohtsu 2010), "
+                                  "on the same scale as broken_bond_fraction",
 }
 """Optional columns of a compression curve CSV: observables measured along the same rows, compared by
 ``aerowarp compare`` with the simulation's columns of the same name."""
+FRACTION_COLUMNS = ("broken_bond_fraction", "shear_broken_bond_fraction")
+"""The observable columns that count bonds: fractions [1] in [0, 1]."""
 CURVE_COLUMNS = ("strain", "stress_pa", "displacement_m", "load_n", "time_s", *OBSERVABLE_COLUMNS)
-_COLUMN_STEMS = ("strain", "stress", "displacement", "load", "time", "lateral", "broken")
+_COLUMN_STEMS = ("strain", "stress", "displacement", "load", "time", "lateral", "broken", "shear")
 
 FEATURE_TABLE_KEYS = ("mean", "std", "n", "values", "source", "note")
 
@@ -409,10 +414,11 @@ def _observables(columns: dict[str, np.ndarray], kind: str, path: Path) -> dict[
     if found and kind not in ("compression", "cyclic_compression"):
         raise InputError(str(path), next(iter(found)), f"is an observable of compression curves, not of a {kind} test",
                          "remove the column, or declare the test's kind as compression")
-    fraction = found.get("broken_bond_fraction")
-    if fraction is not None and (fraction.min() < 0.0 or fraction.max() > 1.0):
-        raise InputError(str(path), "broken_bond_fraction", f"leaves [0, 1] (from {fraction.min():g} to {fraction.max():g})",
-                         "give the cumulative fraction of bonds broken, between 0 and 1")
+    for name in FRACTION_COLUMNS:
+        fraction = found.get(name)
+        if fraction is not None and (fraction.min() < 0.0 or fraction.max() > 1.0):
+            raise InputError(str(path), name, f"leaves [0, 1] (from {fraction.min():g} to {fraction.max():g})",
+                             "give the cumulative fraction of bonds broken, between 0 and 1")
     return found
 
 

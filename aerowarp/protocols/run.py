@@ -11,7 +11,7 @@ from typing import Sequence
 import numpy as np
 from ..warp_setup import wp
 
-from ..dem.kernels import C_BROKEN, C_CONTACTS, P_Z_BOTTOM, P_Z_TOP
+from ..dem.kernels import C_BROKEN, C_CONTACTS, C_SHEAR_BROKEN, P_Z_BOTTOM, P_Z_TOP
 from ..dem.laws import MODE_NAMES
 from ..dem.solver import Solver
 from ..dem.specimen import bond_components
@@ -21,7 +21,7 @@ from ..structure.surface import specific_surface_area
 from .compression import StrainPath
 
 CURVE_COLUMNS = ("step", "time_s", "strain", "stress_pa", "stress_bottom_pa", "stress_top_pa", "intact_bonds",
-                 "broken_bonds", "broken_bond_fraction", "contacts", "kinetic_energy_j", "lateral_strain", "platen_gap_m",
+                 "broken_bonds", "broken_bond_fraction", "shear_broken_bond_fraction", "contacts", "kinetic_energy_j", "lateral_strain", "platen_gap_m",
                  "specific_surface_area_m2_per_kg")
 BLOW_UP_MOVE = 0.5     # a ball moving more than this fraction of its radius in one step means the run is unstable
 
@@ -147,7 +147,9 @@ class CurveLogger:
         broken = int(counters[C_BROKEN])
         return {"step": step, "time_s": step * solver.model.dt, **self.protocol.measure(solver),
                 "intact_bonds": self.bonds0 - broken, "broken_bonds": broken,
-                "broken_bond_fraction": broken / self.bonds0 if self.bonds0 else 0.0, "contacts": int(counters[C_CONTACTS]),
+                "broken_bond_fraction": broken / self.bonds0 if self.bonds0 else 0.0,
+                "shear_broken_bond_fraction": int(counters[C_SHEAR_BROKEN]) / self.bonds0 if self.bonds0 else 0.0,
+                "contacts": int(counters[C_CONTACTS]),
                 "kinetic_energy_j": obs[0] + obs[1],
                 "lateral_strain": rg / self.rg0 - 1.0 if self.protocol.lateral_strain and not self.periodic else np.nan,
                 "_max_move": obs[6], "_non_finite": obs[7]}
