@@ -21,8 +21,8 @@ from ..structure.surface import specific_surface_area
 from .compression import StrainPath
 
 CURVE_COLUMNS = ("step", "time_s", "strain", "stress_pa", "stress_bottom_pa", "stress_top_pa", "intact_bonds",
-                 "broken_bonds", "broken_bond_fraction", "shear_broken_bond_fraction", "contacts", "kinetic_energy_j", "lateral_strain", "platen_gap_m",
-                 "specific_surface_area_m2_per_kg")
+                 "broken_bonds", "broken_bond_fraction", "shear_broken_bond_fraction", "contacts", "kinetic_energy_j",
+                 "lateral_strain", "platen_gap_m", "specific_surface_area_m2_per_kg")
 BLOW_UP_MOVE = 0.5     # a ball moving more than this fraction of its radius in one step means the run is unstable
 
 
