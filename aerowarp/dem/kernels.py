@@ -103,8 +103,16 @@ def apply_pair(a: int, b: int, force_on_b: vec3d, moment_on_b: vec3d, arm_a: vec
 
 
 @wp.func
-def count_break(mode: int, counters: wp.array(dtype=wp.int32)):
-    """Count one bond broken in failure ``mode`` (laws.failure_mode): every break, and the shear breaks apart."""
+def record_break(k: int, mode: int, position: vec3d, bond_mode: wp.array(dtype=wp.int32),
+                 break_step: wp.array(dtype=wp.int32), break_strain: wp.array(dtype=f64),
+                 break_position: wp.array(dtype=vec3d), platen: wp.array(dtype=f64),
+                 counters: wp.array(dtype=wp.int32), h0: f64):
+    """Bond ``k`` breaks in failure ``mode`` (laws.failure_mode) at ``position`` [m]: its event (step, platen
+    strain [1], position) is kept, and it is counted among every break and, apart, the shear breaks."""
+    bond_mode[k] = mode
+    break_step[k] = counters[C_STEP]
+    break_strain[k] = strain_now(platen, h0)
+    break_position[k] = position
     wp.atomic_add(counters, C_BROKEN, 1)
     if mode == MODE_SHEAR:
         wp.atomic_add(counters, C_SHEAR_BROKEN, 1)
@@ -167,11 +175,8 @@ def eval_bonds(bond_a: wp.array(dtype=wp.int32), bond_b: wp.array(dtype=wp.int32
         ratio = wp.max(ratio_t, ratio_s)
         bond_ratio[k] = ratio
         if ratio >= f64(1.0):
-            bond_mode[k] = failure_mode(ratio_t, ratio_s)
-            break_step[k] = counters[C_STEP]
-            break_strain[k] = strain_now(platen, p.h0)
-            break_position[k] = x[a] + arm_a
-            count_break(bond_mode[k], counters)
+            record_break(k, failure_mode(ratio_t, ratio_s), x[a] + arm_a, bond_mode, break_step, break_strain,
+                         break_position, platen, counters, p.h0)
             fn = wp.max(fn, f64(0.0))
             fs = vec3d()
         pair_fs[k] = fs
@@ -207,11 +212,8 @@ def eval_bonds(bond_a: wp.array(dtype=wp.int32), bond_b: wp.array(dtype=wp.int32
                 if ductile_failure(plastic, p.yield_ratio) != 0:
                     new_mode = failure_mode(ratio_t, ratio_s)
             if new_mode != MODE_INTACT:
-                bond_mode[k] = new_mode
-                break_step[k] = counters[C_STEP]
-                break_strain[k] = strain_now(platen, p.h0)
-                break_position[k] = x[a] + arm_a
-                count_break(new_mode, counters)
+                record_break(k, new_mode, x[a] + arm_a, bond_mode, break_step, break_strain, break_position, platen,
+                             counters, p.h0)
                 bond_fs[k] = vec3d()
                 bond_mt[k] = vec3d()
                 bond_mb[k] = vec3d()
