@@ -1,7 +1,10 @@
 """Diagnosis statistics on a synthetic linear model where the truth is known, and regime detection."""
 
+import math
+
 import numpy as np
 import pytest
+from scipy import stats
 
 from aerowarp.fit.diagnose import (LEFTOVER_RELIABILITY_TARGET, REFINE_MIN_RELIABILITY, NoiseEstimate, bounded_coefficient,
                                    complete_first, drop_p_value, encompassing_first, format_report, linear_diagnosis,
@@ -13,9 +16,9 @@ from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_devi
 from aerowarp.fit.signatures import (MIN_SIGNATURE_RELIABILITY, RELIABILITY_TARGET, Candidate, block_shrinkage,
                                      fitted_signature_term, seeds_for_reliability, shrunk, signature_alignment,
                                      signature_reliability)
-from aerowarp.fit.verdict import (ambiguity_groups, complete_note, decide, drop_difference_sd, encompassing_note, loading_note,
-                                  missing_designs, reach_note, same_effect_leftover, segment_fit, sizing_note,
-                                  unresolvable_advice)
+from aerowarp.fit.verdict import (ambiguity_groups, complete_note, decide, drop_difference_sd, encompassing_note,
+                                  leftover_after_more, loading_note, missing_designs, reach_note, same_effect_leftover,
+                                  segment_fit, sizing_note, unresolvable_advice)
 
 X = np.linspace(0.0, 0.8, 120)
 LABELS = np.where(X < 0.04, "elastic", np.where(X < 0.6, "plateau", "densification"))
@@ -112,11 +115,14 @@ def test_an_unexplained_verdict_says_whether_any_candidate_could_reach_the_faili
     assert "acts on bet_surface_area_m2_per_kg there" in note
     reaching = segment_fit(residual, np.array([-0.5, -0.5, -0.5]), (0.0, np.inf))
     assert "a2 would explain 100% of it at 2 probe strengths" in reach_note(verdict, {"a2": reaching})
+    left_after_a2 = dict(verdict, partial_candidate="a2", leftover_after_more={"t": 8.36})
+    assert reach_note(left_after_a2, {"a2": reaching}).endswith("(more of it there leaves t = 8.4)")
     assert reach_note({"kind": "none"}, {"a": reaching}) == ""
 
 
 def test_a_leftover_the_best_candidate_alone_explains_at_about_its_size_names_that_candidate():
-    segment = {"test": "cryo", "quantity": "stress_pa", "regime": "plateau", "shape": "level", "t": 6.6, "p_corrected": 1e-4}
+    segment = {"test": "cryo", "quantity": "stress_pa", "regime": "plateau", "shape": "level", "t": 6.6, "dof": 20.0,
+               "p": 2e-6, "p_corrected": 1e-4}   # 50 segments
     row = {"effect": "cryo", "significant": True, "resolvable": True, "t": 26.0, "coefficient": 1.2, "p_value_corrected": 1e-9}
     unexplained = decide([row], [{"effects": ["cryo"], "separations": []}], [segment], [segment], 0.01)
     assert unexplained["kind"] == "unexplained" and unexplained["partial_candidate"] == "cryo"
@@ -129,6 +135,15 @@ def test_a_leftover_the_best_candidate_alone_explains_at_about_its_size_names_th
     assert "which cryo alone explains 100% of at 1.3 probe strengths against 1.2 over all the data" in named["text"]
     assert same_effect_leftover(unexplained, fits, dict(row, coefficient=0.5)) == unexplained   # 2.6x its global size
     assert same_effect_leftover(unexplained, {"cryo": fits["rate"], "rate": fits["cryo"]}, row) == unexplained
+    # what cryo leaves there at its size over all the data: more of the same (69 % of it: t 6.6 -> 3.7, corrected p
+    # 0.07), or mostly another shape (1 %: t stays 6.6)
+    leftover = np.array([0.08, 0.1, 0.0])
+    same = leftover_after_more(segment, segment_fit(leftover, np.array([0.077, 0.08, 0.074]), (-1.2, np.inf)), 0.01)
+    other = leftover_after_more(segment, segment_fit(leftover, np.array([0.08, -0.077, 0.0]), (-1.2, np.inf)), 0.01)
+    assert not same["significant"] and other["significant"]
+    more_of_it = same_effect_leftover(unexplained, fits, row, same)
+    assert more_of_it["kind"] == "effect" and "(more of it there leaves t = 3.7)" in more_of_it["text"]
+    assert same_effect_leftover(unexplained, fits, row, other) == unexplained
     weak = dict(row, significant=False, p_value_corrected=0.033)
     no_candidate = decide([weak], [], [segment], None, 0.01)
     assert no_candidate["kind"] == "unexplained" and no_candidate["partial_candidate"] is None
@@ -136,6 +151,16 @@ def test_a_leftover_the_best_candidate_alone_explains_at_about_its_size_names_th
     assert named_weak["kind"] == "effect" and named_weak["effect"] == "cryo" and named_weak["ambiguity_group"] == ["cryo"]
     assert named_weak["text"].startswith("missing effect: cryo; over all the data it is not significant (corrected p "
                                          "0.033), but the residual in regime plateau (cryo, level, t = 6.6) is")
+
+
+def test_what_more_of_a_candidate_leaves_of_a_segment_scales_its_t_and_keeps_its_multiplicity():
+    segment = {"t": -8.0, "dof": math.inf, "p": 1.2e-15, "p_corrected": 1.2e-13}   # 100 segments
+    quarter_left = leftover_after_more(segment, {"explained_fraction": 0.75}, 0.01)
+    assert quarter_left["t"] == pytest.approx(-4.0) and quarter_left["explained_fraction"] == 0.75
+    assert quarter_left["p_corrected"] == pytest.approx(100 * 2 * stats.norm.sf(4.0))
+    assert quarter_left["significant"]   # 100 x 6.3e-5 = 6.3e-3 < 0.01
+    assert not leftover_after_more(segment, {"explained_fraction": 0.8}, 0.01)["significant"]   # t 3.6: 0.035
+    assert leftover_after_more(segment, {"explained_fraction": 1.2}, 0.01)["t"] == 0.0   # a share is at most 1
 
 
 def test_a_leftover_names_its_candidate_only_where_its_signature_is_trusted_to_size_it():

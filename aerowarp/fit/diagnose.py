@@ -70,9 +70,11 @@ Method (linear, with common random numbers):
    (``candidates_on_segment``): if none can, the missing mechanism acts on that quantity
    (:mod:`aerowarp.fit.verdict`); one left after the best candidate (or, where none was significant, beside the
    top-ranked one, :func:`leftover_candidate`) that the candidate alone explains there, at about its size over all
-   the data, is that effect sized a little off by the first-order model, or a weak effect whose evidence lies mostly
-   in that segment, and names it (:func:`~aerowarp.fit.verdict.same_effect_leftover`; an unexplained verdict counts
-   against the false-positive rate as much as a named one) where the candidate's signature is trusted to size it
+   the data, and (where it was left after it) that more of the candidate leaves insignificant
+   (:func:`~aerowarp.fit.verdict.leftover_after_more`), is that effect sized a little off by the first-order model,
+   or a weak effect whose evidence lies mostly in that segment, and names it
+   (:func:`~aerowarp.fit.verdict.same_effect_leftover`; an unexplained verdict counts against the false-positive
+   rate as much as a named one) where the candidate's signature is trusted to size it
    (:func:`signature_trusted`, as in step 8: a structural candidate's partly seed-noise signature is not; lubricated
    platens, outside the library, were so blamed on pruning dead ends); where it is not, the verdict names the
    candidate, why its signature is not trusted, and the fix (:func:`untrusted_leftover_note`). The family-wise
@@ -111,8 +113,8 @@ from .log_scale import LOG_FLOOR_FRACTION, log_block, log_floor, log_transform
 from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite, split_blocks, stack_blocks
 from .signatures import (MIN_SIGNATURE_RELIABILITY, RELIABILITY_TARGET, Candidate, block_shrinkage, fitted_signature_term,
                          scaled_blocks, seeds_for_reliability, shrunk, signature_alignment, signature_reliability)
-from .verdict import (FIRST_ORDER_FLOOR, ambiguity_groups, complete_note, decide, encompassing_note, loading_note,
-                      reach_note, same_effect_leftover, segment_fit, sizing_note)
+from .verdict import (FIRST_ORDER_FLOOR, ambiguity_groups, complete_note, decide, encompassing_note,
+                      leftover_after_more, loading_note, reach_note, same_effect_leftover, segment_fit, sizing_note)
 
 DEFAULT_ALPHA = 0.025
 """Family-wise level [1] at which a library candidate is named (min-P over the candidates, step 4)."""
@@ -210,12 +212,12 @@ def leftover_candidate(verdict: dict, rows: Sequence[dict]) -> dict | None:
     return None
 
 
-def untrusted_leftover_note(verdict: dict, fits: dict[str, dict[str, float]], row: dict) -> str:
+def untrusted_leftover_note(verdict: dict, fits: dict[str, dict[str, float]], row: dict, leftover: dict | None) -> str:
     """What an "unexplained residual" verdict says where the leftover rule (step 7) would have named the candidate
     ``row`` but its signature is not trusted to size it (:func:`signature_trusted`): the candidate, why, and the fix
     (more seeds, which step 9 gives it once: the note stays where even they leave it untrusted); "" where the rule would
     not have named it."""
-    named = same_effect_leftover(verdict, fits, row)
+    named = same_effect_leftover(verdict, fits, row, leftover)
     if named is verdict:
         return ""
     why = "it changes the structure" if row["structural"] else "the residual does not follow it beyond its seed noise"
@@ -497,14 +499,30 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     verdict = decide(rows, groups, segments_base, segments_after, guard_alpha, designs_present)
     verdict["text"] += sizing_note(verdict, rows) + encompassing_note(verdict, rows) + complete_note(verdict, rows)
     if verdict["kind"] == "unexplained":
-        retuned = stack_blocks(residual) - _column_matrix(base_columns, base_names, n_points) @ delta_base
-        fits = segment_fits(verdict, blocks, split_blocks(retuned, blocks), candidates)
+        def retuned_with(held: Sequence[np.ndarray] | None = None) -> list[np.ndarray]:
+            """The residual blocks (statistics' units) once the base is re-tuned with the change ``held`` (per
+            block) fixed in the model."""
+            held = held or [np.zeros(block.n) for block in blocks]
+            delta = np.linalg.lstsq(jb, z - whiten(held), rcond=None)[0] if base_names else np.zeros(0)
+            base_change = _column_matrix(base_columns, base_names, n_points) @ delta
+            return split_blocks(stack_blocks(residual) - stack_blocks(held) - base_change, blocks)
+
+        fits = segment_fits(verdict, blocks, retuned_with(), candidates)
         verdict["candidates_on_segment"] = fits
         candidate, note = leftover_candidate(verdict, rows), ""
+        leftover = None
+        if candidate is not None and verdict.get("partial_candidate") == candidate["effect"]:
+            # what the candidate leaves at its fitted size, and what more of it explains of that there
+            measured = next(c for c in candidates if c.name == candidate["effect"])
+            a = float(candidate["coefficient"])
+            fitted = retuned_with([a * np.asarray(b, float) for b in estimates[measured.name].signature])
+            more = dataclasses.replace(measured, bounds=(measured.bounds[0] - a, measured.bounds[1] - a))
+            leftover = verdict["leftover_after_more"] = leftover_after_more(
+                verdict["residual_segment"], segment_fits(verdict, blocks, fitted, [more])[measured.name], guard_alpha)
         if candidate is not None and signature_trusted(candidate):
-            verdict = same_effect_leftover(verdict, fits, candidate)
+            verdict = same_effect_leftover(verdict, fits, candidate, leftover)
         elif candidate is not None:
-            note = untrusted_leftover_note(verdict, fits, candidate)
+            note = untrusted_leftover_note(verdict, fits, candidate, leftover)
             if note:
                 verdict["untrusted_leftover"] = candidate["effect"]
         verdict["text"] += note or reach_note(verdict, fits)

@@ -8,6 +8,7 @@ import math
 from typing import Sequence
 
 import numpy as np
+from scipy import stats
 
 from ..protocols.quasi_static import QUASI_STATIC_LIMIT
 
@@ -203,13 +204,16 @@ def segment_fit(residual: np.ndarray, signature: np.ndarray, bounds: tuple[float
 
 def reach_note(verdict: dict, fits: dict[str, dict[str, float]]) -> str:
     """What to add to an "unexplained residual" verdict: whether any candidate could explain the failing segment
-    within the first-order reach (``fits``: {candidate: :func:`segment_fit`}); "" for other verdicts."""
+    within the first-order reach (``fits``: {candidate: :func:`segment_fit`}), and, for the candidate it was left
+    after, what more of it leaves there (the verdict's ``leftover_after_more``); "" for other verdicts."""
     if verdict.get("kind") != "unexplained" or not fits:
         return ""
     best = max(fits, key=lambda name: fits[name]["explained_fraction"])
     if fits[best]["explained_fraction"] >= 0.5:
+        left = verdict.get("leftover_after_more") if best == verdict.get("partial_candidate") else None
         return (f"; {best} would explain {fits[best]['explained_fraction']:.0%} of it at {fits[best]['coefficient']:.2g} "
-                "probe strengths, but not together with the rest of the data")
+                "probe strengths, but not together with the rest of the data"
+                + (f" (more of it there leaves t = {left['t']:.1f})" if left is not None else ""))
     largest = max(fits, key=lambda name: fits[name]["probe_ratio"])
     return (f"; no candidate explains half of it within {FIRST_ORDER_REACH:g} probe strengths (at its probe strength "
             f"the largest, {largest}, moves it by {fits[largest]['probe_ratio']:.1%} of the residual): the missing "
@@ -223,11 +227,28 @@ SAME_EFFECT_SIZE_RATIO = 2.0
 """Largest ratio [1] between the candidate's size on the leftover segment and over all the data for that reading."""
 
 
-def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], row: dict) -> dict:
+def leftover_after_more(segment: dict, leftover_fit: dict[str, float], alpha: float) -> dict:
+    """What the failing ``segment`` (its row of residual segments: t, dof, p, p_corrected) keeps once more of the
+    candidate it was left after explains ``leftover_fit``'s share of it (:func:`segment_fit` on that leftover): its
+    t scaled by sqrt(1 - share), as if the t followed the leftover's root-mean-square (exact for a leftover of the
+    segment's own shape), the p-value corrected by the segment's multiplicity, and whether that is still significant
+    at ``alpha``: a large share of a large residual can leave a significant leftover of another shape."""
+    share = min(max(leftover_fit["explained_fraction"], 0.0), 1.0)
+    t = float(segment["t"]) * math.sqrt(1.0 - share)
+    law = stats.norm if not math.isfinite(segment["dof"]) else stats.t(max(segment["dof"], 1.0))
+    multiplicity = segment["p_corrected"] / segment["p"] if segment["p"] > 0.0 else 1.0
+    p_corrected = min(1.0, float(2.0 * law.sf(abs(t))) * multiplicity)
+    return {**leftover_fit, "t": t, "p_corrected": p_corrected, "significant": p_corrected < alpha}
+
+
+def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], row: dict,
+                         leftover: dict | None = None) -> dict:
     """The verdict once more, where an "unexplained residual" is more of the candidate ``row`` (its report row: the
     best candidate the residual was left after, or, where none was significant, the top-ranked one): no other
     candidate explains the failing segment better, it explains :data:`SAME_EFFECT_FRACTION` of it, at a size within
-    :data:`SAME_EFFECT_SIZE_RATIO` of its coefficient [probe strengths] over all the data. The effect is then named:
+    :data:`SAME_EFFECT_SIZE_RATIO` of its coefficient [probe strengths] over all the data, and, where the residual was
+    left after it, more of it leaves no significant residual there (``leftover``: :func:`leftover_after_more`; None:
+    not asked). The effect is then named:
     the first-order model sized it a little off in one segment (a cryogenic stiffening whose plateau, where the noise
     is small, asks for slightly more of it than the rest of the data), or the segment holds most of a weak effect's
     evidence (a densification stiffening whose trace is one cubic term of a broken-bond curve), and add-effect's fit
@@ -238,8 +259,10 @@ def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], row: 
     best = max(fits, key=lambda candidate: fits[candidate]["explained_fraction"])
     fit = fits[best]
     size_ratio = fit["coefficient"] / coefficient
+    left_after = verdict.get("partial_candidate") == name and leftover is not None
     if (best != name or fit["explained_fraction"] < SAME_EFFECT_FRACTION
-            or not 1.0 / SAME_EFFECT_SIZE_RATIO <= size_ratio <= SAME_EFFECT_SIZE_RATIO):
+            or not 1.0 / SAME_EFFECT_SIZE_RATIO <= size_ratio <= SAME_EFFECT_SIZE_RATIO
+            or left_after and leftover["significant"]):
         return verdict
     where = _where(verdict["residual_segment"])
     share = f"{fit['explained_fraction']:.0%}"
@@ -247,6 +270,8 @@ def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], row: 
     if verdict.get("partial_candidate") == name:
         text = (f"{_named(name, verdict['ambiguity_group'])}; it leaves a residual in {where}, which {name} alone "
                 f"explains {share} of {sizes}")
+        if left_after:
+            text += f" (more of it there leaves t = {leftover['t']:.1f})"
     else:
         text = (f"missing effect: {name}; over all the data it is not significant (corrected p "
                 f"{row['p_value_corrected']:.2g}), but the residual in {where} is, and {name} alone explains {share} of "
