@@ -8,7 +8,8 @@ from pathlib import Path
 
 DEFAULT_REPLICATES = 10   # aerowarp.fit.selftest.REPLICATES (kept literal: the CLI does not import the fit stack at start-up)
 DEFAULT_MODEL_SEEDS = 8   # aerowarp.fit.selftest.MODEL_SEEDS
-DEFAULT_OBSERVED = "lateral_strain,broken_bond_fraction,bet_surface_area_m2_per_kg"   # aerowarp.fit.selftest.OBSERVED
+DEFAULT_OBSERVED = ("lateral_strain,broken_bond_fraction,shear_broken_bond_fraction,"   # aerowarp.fit.selftest.OBSERVED
+                    "bet_surface_area_m2_per_kg")
 
 
 def register(subparsers) -> None:
@@ -37,9 +38,9 @@ def register(subparsers) -> None:
     parser.add_argument("--speed", type=float, default=None, help="platen speed [m/s] instead of the model scene's loading")
     parser.add_argument("--mass-scaling", action="store_true", help="PFC density scaling of the light balls")
     parser.add_argument("--observables", default=DEFAULT_OBSERVED, metavar="NAME,NAME",
-                        help="what the synthetic data measure beside the stress: curve columns (add shear_broken_bond_fraction "
-                             "for the AE events classed as shear cracks), and the as-made specimens' BET surface area ('' for "
-                             "stress only)")
+                        help="what the synthetic data measure beside the stress: curve columns (shear_broken_bond_fraction: "
+                             "the AE events classed as shear cracks), and the as-made specimens' BET surface area ('' for "
+                             "stress only; default %(default)s)")
     parser.add_argument("--flexure", action="store_true",
                         help="the synthetic data also bend a beam (three-point bending to past its peak load)")
     parser.add_argument("--densification", action="store_true",

@@ -262,12 +262,11 @@ def correlated_noise(rng, x: np.ndarray, amplitude: float, length: float) -> np.
 
 REPLICATES = 10
 """Replicate specimens (structure seeds) per synthetic test."""
-OBSERVED = ("lateral_strain", "broken_bond_fraction", "bet_surface_area_m2_per_kg")
+OBSERVED = ("lateral_strain", "broken_bond_fraction", "shear_broken_bond_fraction", "bet_surface_area_m2_per_kg")
 """What every synthetic dataset measures beside the stress by default: curve columns
-(aerowarp.lab.dataset.OBSERVABLE_COLUMNS: the lateral strain and the acoustic-emission proxy of broken bonds) and
-:data:`AS_MADE_FEATURES`; () for stress only. The AE events classed as shear cracks (``shear_broken_bond_fraction``)
-are measured only when asked for: with them the shear-weak bonds are reported unexplained more often, but a library
-effect's data can also leave a chance residual there (benchmarks/README.md, Diagnosis, Latest)."""
+(aerowarp.lab.dataset.OBSERVABLE_COLUMNS: the lateral strain, the acoustic-emission proxy of broken bonds and the
+AE events classed as shear cracks) and :data:`AS_MADE_FEATURES`; () for stress only. Without the shear cracks the
+bonds weak in shear (outside the library) pass for bond plasticity (benchmarks/README.md, Diagnosis, Latest)."""
 AS_MADE_FEATURES = {"bet_surface_area_m2_per_kg": "specific_surface_area_initial_m2_per_kg"}
 """Features measured on each specimen before its test (measured name -> the run summary's value on its first row):
 the BET specific surface area of the as-made aerogel (thesis Table 4, 0 % row). A structure that differs from the
