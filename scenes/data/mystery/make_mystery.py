@@ -6,7 +6,8 @@ It is the hidden-effect benchmark's data maker (aerowarp.fit.selftest.write_data
 design (a cyclic compression at the reference rate, a monotonic one at 100x the rate, one at -196 °C), 10
 replicate specimens each on structure seeds 5000-5009 (the model uses 1-8), 2 % correlated noise on every
 curve (stress, lateral strain, broken-bond fraction), and the specimens' as-made BET surface area (2 % noise).
-Deterministic: the same files on any CPU.
+No acoustic-emission shear-crack column (the benchmark's default since 2026-12-21): it is written as a laboratory
+without AE classification would measure. Deterministic: the same files on any CPU.
 tests/test_mystery_loop.py checks that the loop in the README finds the effect, and that this script writes
 these files.
 
@@ -22,6 +23,8 @@ HERE = Path(__file__).parent
 MODEL_SCENE = HERE.parents[1] / "hidden_effects_ci.toml"
 DATA_SEED = 5000
 HIDDEN = {"effects.cryogenic_bonds.stiffening": 2.5}   # Fig. 20: E 450 MPa at -196 °C against 128 MPa, 450/128 - 1 = 2.5
+MEASURED = ("lateral_strain", "broken_bond_fraction", "bet_surface_area_m2_per_kg")
+"""What the dataset measures beside the stress (aerowarp.fit.selftest.write_dataset's ``observed``)."""
 
 
 def write(folder: Path, workers: int | None = None) -> Path:
@@ -31,7 +34,8 @@ def write(folder: Path, workers: int | None = None) -> Path:
     from aerowarp.scene import load_scene
     data_scene = load_scene(MODEL_SCENE).with_overrides(HIDDEN)
     with Executor(backend="local" if workers else "serial", workers=workers, progress=False) as executor:
-        return selftest.write_dataset(folder, selftest.Case(0, None, 0.0, data_seed=DATA_SEED), data_scene, executor)
+        return selftest.write_dataset(folder, selftest.Case(0, None, 0.0, data_seed=DATA_SEED), data_scene, executor,
+                                      observed=MEASURED)
 
 
 if __name__ == "__main__":
