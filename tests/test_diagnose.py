@@ -129,12 +129,12 @@ def test_a_leftover_the_best_candidate_alone_explains_at_about_its_size_names_th
     residual = np.array([-1.0, -1.1, -0.9])
     fits = {"cryo": segment_fit(residual, np.array([-0.77, -0.8, -0.74]), (0.0, np.inf)),
             "rate": segment_fit(residual, np.array([-0.5, 0.0, 0.3]), (0.0, np.inf))}
-    named = same_effect_leftover(unexplained, fits, row)
+    named = same_effect_leftover(unexplained, fits, row, None)
     assert named["kind"] == "effect" and named["effect"] == "cryo" and named["partial_candidate"] == "cryo"
     assert named["text"].startswith("missing effect: cryo; it leaves a residual in regime plateau (cryo, level, t = 6.6)")
     assert "which cryo alone explains 100% of at 1.3 probe strengths against 1.2 over all the data" in named["text"]
-    assert same_effect_leftover(unexplained, fits, dict(row, coefficient=0.5)) == unexplained   # 2.6x its global size
-    assert same_effect_leftover(unexplained, {"cryo": fits["rate"], "rate": fits["cryo"]}, row) == unexplained
+    assert same_effect_leftover(unexplained, fits, dict(row, coefficient=0.5), None) == unexplained   # 2.6x its global size
+    assert same_effect_leftover(unexplained, {"cryo": fits["rate"], "rate": fits["cryo"]}, row, None) == unexplained
     # what cryo leaves there at its size over all the data: more of the same (69 % of it: t 6.6 -> 3.7, corrected p
     # 0.07), or mostly another shape (1 %: t stays 6.6)
     leftover = np.array([0.08, 0.1, 0.0])
@@ -147,7 +147,7 @@ def test_a_leftover_the_best_candidate_alone_explains_at_about_its_size_names_th
     weak = dict(row, significant=False, p_value_corrected=0.033)
     no_candidate = decide([weak], [], [segment], None, 0.01)
     assert no_candidate["kind"] == "unexplained" and no_candidate["partial_candidate"] is None
-    named_weak = same_effect_leftover(no_candidate, fits, weak)   # the top-ranked candidate, not significant alone
+    named_weak = same_effect_leftover(no_candidate, fits, weak, None)   # the top-ranked candidate, not significant alone
     assert named_weak["kind"] == "effect" and named_weak["effect"] == "cryo" and named_weak["ambiguity_group"] == ["cryo"]
     assert named_weak["text"].startswith("missing effect: cryo; over all the data it is not significant (corrected p "
                                          "0.033), but the residual in regime plateau (cryo, level, t = 6.6) is")

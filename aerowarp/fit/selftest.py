@@ -267,6 +267,9 @@ OBSERVED = ("lateral_strain", "broken_bond_fraction", "shear_broken_bond_fractio
 (aerowarp.lab.dataset.OBSERVABLE_COLUMNS: the lateral strain, the acoustic-emission proxy of broken bonds and the
 AE events classed as shear cracks) and :data:`AS_MADE_FEATURES`; () for stress only. Without the shear cracks the
 bonds weak in shear (outside the library) pass for bond plasticity (benchmarks/README.md, Diagnosis, Latest)."""
+OBSERVED_WITHOUT_SHEAR_CRACKS = tuple(name for name in OBSERVED if name != "shear_broken_bond_fraction")
+"""What a laboratory without AE crack classification measures: the self-test's default before 2026-12-21, and the
+tutorial mystery dataset's (scenes/data/mystery/make_mystery.py)."""
 AS_MADE_FEATURES = {"bet_surface_area_m2_per_kg": "specific_surface_area_initial_m2_per_kg"}
 """Features measured on each specimen before its test (measured name -> the run summary's value on its first row):
 the BET specific surface area of the as-made aerogel (thesis Table 4, 0 % row). A structure that differs from the

@@ -241,14 +241,13 @@ def leftover_after_more(segment: dict, leftover_fit: dict[str, float], alpha: fl
     return {**leftover_fit, "t": t, "p_corrected": p_corrected, "significant": p_corrected < alpha}
 
 
-def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], row: dict,
-                         leftover: dict | None = None) -> dict:
+def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], row: dict, leftover: dict | None) -> dict:
     """The verdict once more, where an "unexplained residual" is more of the candidate ``row`` (its report row: the
     best candidate the residual was left after, or, where none was significant, the top-ranked one): no other
     candidate explains the failing segment better, it explains :data:`SAME_EFFECT_FRACTION` of it, at a size within
     :data:`SAME_EFFECT_SIZE_RATIO` of its coefficient [probe strengths] over all the data, and, where the residual was
     left after it, more of it leaves no significant residual there (``leftover``: :func:`leftover_after_more`; None:
-    not asked). The effect is then named:
+    not measured). The effect is then named:
     the first-order model sized it a little off in one segment (a cryogenic stiffening whose plateau, where the noise
     is small, asks for slightly more of it than the rest of the data), or the segment holds most of a weak effect's
     evidence (a densification stiffening whose trace is one cubic term of a broken-bond curve), and add-effect's fit

@@ -23,8 +23,6 @@ HERE = Path(__file__).parent
 MODEL_SCENE = HERE.parents[1] / "hidden_effects_ci.toml"
 DATA_SEED = 5000
 HIDDEN = {"effects.cryogenic_bonds.stiffening": 2.5}   # Fig. 20: E 450 MPa at -196 °C against 128 MPa, 450/128 - 1 = 2.5
-MEASURED = ("lateral_strain", "broken_bond_fraction", "bet_surface_area_m2_per_kg")
-"""What the dataset measures beside the stress (aerowarp.fit.selftest.write_dataset's ``observed``)."""
 
 
 def write(folder: Path, workers: int | None = None) -> Path:
@@ -35,7 +33,7 @@ def write(folder: Path, workers: int | None = None) -> Path:
     data_scene = load_scene(MODEL_SCENE).with_overrides(HIDDEN)
     with Executor(backend="local" if workers else "serial", workers=workers, progress=False) as executor:
         return selftest.write_dataset(folder, selftest.Case(0, None, 0.0, data_seed=DATA_SEED), data_scene, executor,
-                                      observed=MEASURED)
+                                      observed=selftest.OBSERVED_WITHOUT_SHEAR_CRACKS)
 
 
 if __name__ == "__main__":
