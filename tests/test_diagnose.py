@@ -7,7 +7,8 @@ import pytest
 from scipy import stats
 
 from aerowarp.fit.diagnose import (LEFTOVER_RELIABILITY_TARGET, REFINE_MIN_RELIABILITY, NoiseEstimate, bounded_coefficient,
-                                   complete_first, drop_p_value, encompassing_first, format_report, linear_diagnosis,
+                                   check_on_fitted_model, complete_first, drop_p_value, encompassing_first, format_report,
+                                   linear_diagnosis,
                                    measure_leftover_again, needs_refinement, orthonormal_basis, project_out,
                                    refine_best_candidate)
 from aerowarp.fit.error_measures import overall_error, regime_errors
@@ -701,6 +702,42 @@ def test_an_unexplained_verdict_is_rechecked_with_the_signature_measured_where_t
             assert "re-checked: densify re-measured at" in format_report(refined)
     assert before.count("unexplained") == 12
     assert after.count("densify") >= 9
+
+
+def test_an_unexplained_residual_is_rechecked_on_the_fitted_model_simulated():
+    """Step 10. The hidden effect's response in test b has a plateau bow that its probe signature lacks (its interplay
+    with the base, which a first-order model cannot hold), so the linear verdict is "unexplained" after it.
+    Simulating the fitted model, whose response has the bow, leaves noise: the effect is named. A bow that the fitted
+    model does not make (a mechanism outside the library) stays unexplained, and a named verdict simulates nothing."""
+    bow = [0.0 * X, 10.0 * np.where(LABELS == "plateau", np.sin(np.pi * (X - 0.04) / 0.56), 0.0)]
+    candidates = CANDIDATES[:2]
+    named, kept = 0, 0
+    for seed in range(8):
+        rng = np.random.default_rng(300 + seed)
+        residual = [noise(rng) + 2.0 * CANDIDATES[0].signature[i] + bow[i] for i in range(2)]
+        first = linear_diagnosis(blocks(), residual, BASE, candidates)
+        assert first["verdict"]["kind"] == "unexplained" and first["verdict"]["partial_candidate"] == "densify"
+        assert first["verdict"]["regime"] == "plateau"
+
+        def fitted_model(row, makes_bow):
+            a = row["coefficient"]
+            response = [a * CANDIDATES[0].signature[i] + (bow[i] if makes_bow else 0.0) for i in range(2)]
+            shifted = [Candidate("densify", CANDIDATES[0].signature, (-a, math.inf)), CANDIDATES[1]]
+            return linear_diagnosis(blocks(), [r - f for r, f in zip(residual, response)], BASE, shifted)
+
+        checked = check_on_fitted_model(first, lambda row: fitted_model(row, True))
+        named += checked["verdict"]["kind"] == "effect" and checked["verdict"]["effect"] == "densify"
+        assert checked["fitted_model_check"]["effect"] == "densify"
+        assert checked["fitted_model_check"]["verdict_before"] == first["verdict"]["text"]
+        assert "re-checked: the model fitted with densify" in format_report(checked)
+        outside = check_on_fitted_model(first, lambda row: fitted_model(row, False))
+        kept += outside["verdict"]["kind"] == "unexplained"
+        assert "the fitted model, simulated, leaves: unexplained residual in regime plateau" in outside["verdict"]["text"]
+    assert named >= 7 and kept == 8
+    calls = []
+    done = check_on_fitted_model(linear_diagnosis(blocks(), [noise(rng) + 2.0 * s for s in CANDIDATES[0].signature],
+                                                  BASE, candidates), calls.append)
+    assert done["verdict"]["kind"] == "effect" and done["fitted_model_check"] == {} and calls == []
 
 
 def test_only_a_reliable_candidate_fitted_away_from_its_secant_is_re_measured():

@@ -48,6 +48,8 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
         assert again is None or 2 < case["signature_seeds"][again] <= 12
         assert all(case["signature_reliability"][name] >= RELIABILITY_TARGET
                    for name, count in case["signature_seeds"].items() if count == 2)
+        check = case["fitted_model_check"]   # step 10: the fitted model simulated where a residual was left after it
+        assert not check or check["effect"] == case["partial"] and check["verdict_on_fitted_model"]
     summary = summarize(cases)
     assert set(summary) >= {"top1_accuracy", "top1_accuracy_resolvable", "median_error_drop",
                             "median_error_drop_with_observables", "median_systematic_error_drop",

@@ -95,7 +95,15 @@ Method (linear, with common random numbers):
    ``LEFTOVER_SEED_FACTOR`` times its seeds), and steps 3-8 repeat once (:func:`measure_leftover_again`): pruning
    dead ends' densification leftover (R 6.2 on 8 seeds, then 22 seeds) is then named. The residual chooses which
    signature is measured better, never what the new seeds show, and the old seeds stay in the mean: a better
-   measurement, not a re-draw.
+   measurement, not a re-draw;
+10. the fitted model simulated: where the verdict still leaves a residual "unexplained" after a significant best
+   candidate, that residual is the first-order model's prediction, which neither the candidate's response beyond its
+   secant nor its interplay with the base re-tune enters. The fitted model itself (the base re-tuned with the
+   candidate, the candidate at its fitted strength) is simulated on the model's seeds and steps 3-7 repeat on what it
+   leaves, its own seeds' scatter the model noise (:func:`check_on_fitted_model`). Where that leaves nothing
+   significant, or asks for more or less of the same candidate, the candidate is named: a densification stiffening
+   whose fit put a lateral-strain curvature in the first-order residual is. Where it leaves a residual, or names
+   another candidate, the verdict stays, with what the fitted model leaves.
 """
 
 from __future__ import annotations
@@ -114,7 +122,8 @@ from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satte
 from .signatures import (MIN_SIGNATURE_RELIABILITY, RELIABILITY_TARGET, Candidate, block_shrinkage, fitted_signature_term,
                          scaled_blocks, seeds_for_reliability, shrunk, signature_alignment, signature_reliability)
 from .verdict import (FIRST_ORDER_FLOOR, ambiguity_groups, complete_note, decide, encompassing_note,
-                      leftover_after_more, loading_note, reach_note, same_effect_leftover, segment_fit, sizing_note)
+                      leftover_after_more, loading_note, reach_note, same_effect_leftover, segment_fit, sizing_note,
+                      verdict_on_fitted_model)
 
 DEFAULT_ALPHA = 0.025
 """Family-wise level [1] at which a library candidate is named (min-P over the candidates, step 4)."""
@@ -458,6 +467,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             "expected_error_after": overall_error(raw.blocks, split_blocks(fitted_raw, raw.blocks)),
             "expected_error_all_before": error_all_now,
             "expected_error_all_after": overall_error(raw.blocks, split_blocks(fitted_raw, raw.blocks), observables=True),
+            "base_retune_with": dict(zip(base_names, map(float, delta))),
             **{f"fixes_{key}": names for key, names in fixes.items()},
             **{f"error_after_by_{key[:-1]}": {name: e["relative_rms"] for name, e in errors_after[key].items()}
                for key in CANDIDATE_TABLES},
@@ -589,6 +599,30 @@ def measure_leftover_again(report: dict, candidates: Sequence[Candidate], linear
     new["leftover_measured_again"] = {"effect": name, "signature_seeds": now,
                                       "verdict_before": report["verdict"]["text"]}
     return new
+
+
+def check_on_fitted_model(report: dict, on_fitted_model) -> dict:
+    """Step 10 of the module docstring: where the verdict is "unexplained" after a significant best candidate (its
+    ``partial_candidate``), ``on_fitted_model(row)`` simulates the model that candidate's report ``row`` fits (the
+    base re-tuned with it, ``row["base_retune_with"]``; the candidate at ``row["coefficient"]``) and returns the
+    diagnosis of what it leaves (steps 3-7, the candidate's bounds shifted by its coefficient), or None where that
+    model cannot be simulated. Where the fitted model leaves no significant residual (verdict "none") or asks for more
+    or less of the same candidate, the candidate is named; otherwise the verdict stays, with what the fitted model
+    leaves. The report returned says so under "fitted_model_check" (the effect, its coefficient, the base re-tune,
+    both verdicts); an empty dict where nothing was simulated."""
+    verdict = report["verdict"]
+    name = verdict.get("partial_candidate")
+    if verdict["kind"] != "unexplained" or name is None:
+        return {**report, "fitted_model_check": {}}
+    row = next(r for r in report["candidates"] if r["effect"] == name)
+    after = on_fitted_model(row)
+    if after is None:
+        return {**report, "fitted_model_check": {}}
+    left = after["verdict"]
+    check = {"effect": name, "coefficient": float(row["coefficient"]), "base_retune": row["base_retune_with"],
+             "verdict_before": verdict["text"], "verdict_on_fitted_model": left["text"]}
+    verdict = verdict_on_fitted_model(verdict, row, left, after["candidates"])
+    return {**report, "verdict": verdict, "fitted_model_check": check}
 
 
 # --- the driver: simulations with common random numbers -----------------------------------------
@@ -811,10 +845,10 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     cands = [candidate(e, f"effect:{e.name}") for e in effects]
     terms = noise_terms(stats_blocks, base_log if len(seeds) >= 2 else None)
 
-    def linear(candidates: Sequence[Candidate]) -> dict:
-        return linear_diagnosis(stats_blocks, residual_log, base_columns_log, candidates, alpha=alpha, guard_alpha=guard_alpha,
-                                ambiguity_chi2=ambiguity_chi2, designs_present=designs_present(list(targets)), variance_terms=terms,
-                                raw=RawView(blocks, residual, base_columns, signatures))
+    def linear(candidates: Sequence[Candidate], residual_raw=residual, residual_stats=residual_log, model_terms=terms) -> dict:
+        return linear_diagnosis(stats_blocks, residual_stats, base_columns_log, candidates, alpha=alpha, guard_alpha=guard_alpha,
+                                ambiguity_chi2=ambiguity_chi2, designs_present=designs_present(list(targets)),
+                                variance_terms=model_terms, raw=RawView(blocks, residual_raw, base_columns, signatures))
 
     by_name = {e.name: e for e in effects}
 
@@ -846,7 +880,26 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     def refine(first: dict, candidates: Sequence[Candidate]) -> dict:
         return refine_best_candidate(first, candidates, linear, remeasure)
 
+    def on_fitted_model(row: dict) -> dict | None:   # step 10: the fitted model on the model's seeds
+        effect, a = by_name[row["effect"]], float(row["coefficient"])
+        base = {p: base_values[p] + row["base_retune_with"][p] for p in base_parameters}
+        if any(value <= 0.0 for value in base.values()):
+            return None
+        label = f"fitted:{effect.name}@{a:.6g}"
+        simulate([(label, base | candidate_overrides(scene, effect, a), seeds, None)], "diagnose: the fitted model")
+        fitted_mean, fitted_per_seed = mean_preds(label, seeds)
+        fitted_log = logs(fitted_per_seed)
+        fitted_raw = kept_only(fitted_mean)
+        if not all(np.all(np.isfinite(p)) for p in fitted_raw):
+            return None
+        more_or_less = [dataclasses.replace(c, bounds=(c.bounds[0] - a, c.bounds[1] - a)) if c.name == effect.name else c
+                        for c in cands]
+        return linear(more_or_less, [b.measured - p for b, p in zip(blocks, fitted_raw)],
+                      [b.measured - np.mean([p[j] for p in fitted_log], axis=0) for j, b in enumerate(stats_blocks)],
+                      noise_terms(stats_blocks, fitted_log if len(seeds) >= 2 else None))
+
     report = measure_leftover_again(refine(report, cands), cands, linear, refine, on_more_seeds if more else None)
+    report = check_on_fitted_model(report, on_fitted_model)
     for row in report["candidates"]:
         e = by_name[row["effect"]]
         row["expected_strength"] = e.null + row["coefficient"] * (e.probe - e.null)
@@ -921,5 +974,9 @@ def format_report(report: dict) -> str:
     if again:
         lines.append(f"  re-checked: {again['effect']} measured on {again['signature_seeds']} seeds; the verdict before: "
                      f"{again['verdict_before']}")
+    fitted = report.get("fitted_model_check") or {}
+    if fitted:
+        lines.append(f"  re-checked: the model fitted with {fitted['effect']} at {fitted['coefficient']:.3g} probe strengths, "
+                     f"simulated; the verdict before: {fitted['verdict_before']}")
     lines += ["", f"Verdict: {report['verdict']['text']}"]
     return "\n".join(lines)

@@ -425,7 +425,8 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
            "not_resolvable": [c["effect"] for c in report["candidates"] if not c["resolvable"]],
            "signature_seeds": {c["effect"]: c["signature_seeds"] for c in report["candidates"]},
            "refinements": [{k: v for k, v in step.items() if k != "verdict_before"} for step in report.get("refinements", [])],
-           "leftover_measured_again": report.get("leftover_measured_again", {})}
+           "leftover_measured_again": report.get("leftover_measured_again", {}),
+           "fitted_model_check": {k: v for k, v in report.get("fitted_model_check", {}).items() if k != "verdict_before"}}
     if case.effect is None:
         out["correct"] = verdict["kind"] == "none"
     elif case.effect in OUTSIDE_MECHANISMS:   # judged again against its signature once that is measured (run_selftest)

@@ -281,6 +281,26 @@ def same_effect_leftover(verdict: dict, fits: dict[str, dict[str, float]], row: 
             "text": text + ": add it and diagnose again"}
 
 
+def verdict_on_fitted_model(verdict: dict, row: dict, left: dict, left_rows: Sequence[dict]) -> dict:
+    """The "unexplained" ``verdict`` once more, from what the model its best candidate ``row`` fits leaves when simulated
+    (step 10: ``left``, the verdict on that residual, and ``left_rows``, its candidates): the candidate is named where
+    the fitted model leaves no significant residual, or only more or less of the same candidate; otherwise the
+    verdict stays, and says what the fitted model leaves."""
+    name = row["effect"]
+    if not (left["kind"] == "none" or left["kind"] == "effect" and left["effect"] == name):
+        return {**verdict, "text": verdict["text"] + f"; the fitted model, simulated, leaves: {left['text']}"}
+    if left["kind"] == "none":
+        leaves = "no significant residual"
+    else:
+        leaves = f"only more or less of {name} (t = {next(r['t'] for r in left_rows if r['effect'] == name):.1f})"
+    group = verdict.get("ambiguity_group") or [name]
+    return {**verdict, "kind": "effect", "effect": name, "regime": None, "partial_candidate": name,
+            "ambiguity_group": group,
+            "text": (f"{_named(name, group)}: the first-order model left a residual in {_where(verdict['residual_segment'])}, "
+                     f"and the fitted model ({name} at {row['coefficient']:.2g} probe strengths, the base re-tuned), "
+                     f"simulated, leaves {leaves}")}
+
+
 def loading_note(verdict: dict, inertial_number: float) -> str:
     """What to add to a verdict that lists unresolvable candidates when the model's median inertial number [1]
     (up to the modulus strain) says its loading is not quasi-static; "" otherwise."""
