@@ -829,8 +829,14 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
         deviations = [[seed[j] - log_change[j] for j in range(len(kept))] for seed in per_seed]
         return raw_change, log_change, deviations
 
-    residual = [b.measured - p for b, p in zip(blocks, kept)]
-    residual_log = [b.measured - np.mean([p[j] for p in base_log], axis=0) for j, b in enumerate(stats_blocks)]
+    def residuals_against(model_raw, model_logs) -> tuple[list[np.ndarray], list[np.ndarray], list[VarianceTerm]]:
+        """The data minus a model run on ``seeds``: (in raw units, against its seed-mean ``model_raw``; in the
+        statistics' units, against the mean over seeds of its ``model_logs``; the noise terms with its seeds' scatter)."""
+        return ([b.measured - p for b, p in zip(blocks, model_raw)],
+                [b.measured - np.mean([p[j] for p in model_logs], axis=0) for j, b in enumerate(stats_blocks)],
+                noise_terms(stats_blocks, model_logs if len(seeds) >= 2 else None))
+
+    residual, residual_log, terms = residuals_against(kept, base_log)
     base_columns, base_columns_log = {}, {}
     for p in base_parameters:
         base_columns[p], base_columns_log[p], _ = change(f"base:{p}", signature_seeds, base_values[p] * base_step)
@@ -843,7 +849,6 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
                          deviations, effect.touches_structure)
 
     cands = [candidate(e, f"effect:{e.name}") for e in effects]
-    terms = noise_terms(stats_blocks, base_log if len(seeds) >= 2 else None)
 
     def linear(candidates: Sequence[Candidate], residual_raw=residual, residual_stats=residual_log, model_terms=terms) -> dict:
         return linear_diagnosis(stats_blocks, residual_stats, base_columns_log, candidates, alpha=alpha, guard_alpha=guard_alpha,
@@ -894,9 +899,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
             return None
         more_or_less = [dataclasses.replace(c, bounds=(c.bounds[0] - a, c.bounds[1] - a)) if c.name == effect.name else c
                         for c in cands]
-        return linear(more_or_less, [b.measured - p for b, p in zip(blocks, fitted_raw)],
-                      [b.measured - np.mean([p[j] for p in fitted_log], axis=0) for j, b in enumerate(stats_blocks)],
-                      noise_terms(stats_blocks, fitted_log if len(seeds) >= 2 else None))
+        return linear(more_or_less, *residuals_against(fitted_raw, fitted_log))
 
     report = measure_leftover_again(refine(report, cands), cands, linear, refine, on_more_seeds if more else None)
     report = check_on_fitted_model(report, on_fitted_model)
