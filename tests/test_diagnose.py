@@ -8,9 +8,8 @@ from scipy import stats
 
 from aerowarp.fit.diagnose import (LEFTOVER_RELIABILITY_TARGET, REFINE_MIN_RELIABILITY, NoiseEstimate, bounded_coefficient,
                                    check_on_fitted_model, complete_first, drop_p_value, encompassing_first, format_report,
-                                   linear_diagnosis,
-                                   measure_leftover_again, needs_refinement, orthonormal_basis, project_out,
-                                   refine_best_candidate)
+                                   linear_diagnosis, measure_leftover_again, needs_refinement, orthonormal_basis,
+                                   project_out, refine_best_candidate)
 from aerowarp.fit.error_measures import overall_error, regime_errors
 from aerowarp.fit.regimes import densification_onset, detect_regimes
 from aerowarp.fit.residuals import Block, Whitener, correlation_length_from_deviations, mean_deviation_term

@@ -119,7 +119,7 @@ from .error_measures import ERROR_TABLES, overall_error, regime_errors
 from .multiplicity import min_p_adjusted
 from .log_scale import LOG_FLOOR_FRACTION, log_block, log_floor, log_transform
 from .residuals import Block, VarianceTerm, Whitener, mean_deviation_term, satterthwaite, split_blocks, stack_blocks
-from .signatures import (MIN_SIGNATURE_RELIABILITY, RELIABILITY_TARGET, Candidate, block_shrinkage, fitted_signature_term,
+from .signatures import (MIN_SIGNATURE_RELIABILITY, RELIABILITY_TARGET, Candidate, beyond, block_shrinkage, fitted_signature_term,
                          scaled_blocks, seeds_for_reliability, shrunk, signature_alignment, signature_reliability)
 from .verdict import (FIRST_ORDER_FLOOR, ambiguity_groups, complete_note, decide, encompassing_note,
                       leftover_after_more, loading_note, reach_note, same_effect_leftover, segment_fit, sizing_note,
@@ -526,7 +526,7 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
             measured = next(c for c in candidates if c.name == candidate["effect"])
             a = float(candidate["coefficient"])
             fitted = retuned_with([a * np.asarray(b, float) for b in estimates[measured.name].signature])
-            more = dataclasses.replace(measured, bounds=(measured.bounds[0] - a, measured.bounds[1] - a))
+            more = beyond(measured, a)
             leftover = verdict["leftover_after_more"] = leftover_after_more(
                 verdict["residual_segment"], segment_fits(verdict, blocks, fitted, [more])[measured.name], guard_alpha)
         if candidate is not None and signature_trusted(candidate):
@@ -897,8 +897,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
         fitted_raw = kept_only(fitted_mean)
         if not all(np.all(np.isfinite(p)) for p in fitted_raw):
             return None
-        more_or_less = [dataclasses.replace(c, bounds=(c.bounds[0] - a, c.bounds[1] - a)) if c.name == effect.name else c
-                        for c in cands]
+        more_or_less = [beyond(c, a) if c.name == effect.name else c for c in cands]
         return linear(more_or_less, *residuals_against(fitted_raw, fitted_log))
 
     report = measure_leftover_again(refine(report, cands), cands, linear, refine, on_more_seeds if more else None)

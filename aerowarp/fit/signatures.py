@@ -35,6 +35,13 @@ class Candidate:
     """The effect changes the structure: per seed its strength selects a discrete set of particles or bonds."""
 
 
+def beyond(candidate: Candidate, coefficient: float) -> Candidate:
+    """``candidate`` once it is in the model at ``coefficient`` [probe strengths]: the same signature, its bounds
+    shifted so that it can only take the model to its physical range (more of it, or less down to null)."""
+    low, high = candidate.bounds
+    return dataclasses.replace(candidate, bounds=(low - coefficient, high - coefficient))
+
+
 MIN_SIGNATURE_RELIABILITY = 2.0
 """|signature|^2 over its expected squared seed noise [1] below which the design cannot resolve the effect (less
 than half of the measured signature is signal): a change that only decorrelates the DEM trajectory (chaos)
