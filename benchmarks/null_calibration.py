@@ -1,7 +1,7 @@
 """Are the diagnosis's tests calibrated? Its residual-segment t statistics on datasets with nothing hidden.
 
-Usage:  python benchmarks/null_calibration.py [--scene MODEL.toml] [--particles 800] [--model-seeds 8]
-        [--nulls 20] [--set section.key=VALUE ...] [--executor local] [--workers 2] [--cache DIR]
+Usage:  python benchmarks/null_calibration.py [--scene MODEL.toml] [--particles 800] [--model-seeds 24] [--signature-seeds 8]
+        [--nulls 20] [--densification] [--set section.key=VALUE ...] [--executor local] [--workers 2] [--cache DIR]
 
 It makes the hidden-effect benchmark's null datasets (aerowarp/fit/selftest.py: ``make_cases(0, NULLS, 0)``, the
 same data seeds as ``hidden_effects.py --per-effect 0 --null NULLS --outside 0``), diagnoses each and prints:
@@ -12,6 +12,8 @@ same data seeds as ``hidden_effects.py --per-effect 0 --null NULLS --outside 0``
 - the segments whose t, averaged over the null datasets, lies furthest from 0: every null dataset is compared
   with the *same* model mean, so a chance offset of that mean shows in all of them alike (its spread over the
   segments is reported too);
+- each candidate's t, its mean and spread over the null datasets: the law's are 0 and 1, and the shared model
+  mean's offset shows as a mean away from 0 (more model seeds shrink it);
 - the datasets flagged (an effect named or an unexplained residual): the benchmark's false positives.
 
 With ``--cache`` pointing at a benchmark's run cache the simulations are already there.
@@ -38,7 +40,10 @@ def main() -> int:
     parser.add_argument("--scene", type=Path, default=None, help="the model scene (default: the CI model)")
     parser.add_argument("--particles", type=int, default=None, help="specimen size [balls] (default: the scene's)")
     parser.add_argument("--model-seeds", type=int, default=selftest.MODEL_SEEDS, help="model structure seeds")
+    parser.add_argument("--signature-seeds", type=int, default=selftest.SIGNATURE_SEEDS,
+                        help="structure seeds of the signatures and base sensitivities")
     parser.add_argument("--nulls", type=int, default=20, help="null datasets")
+    parser.add_argument("--densification", action="store_true", help="the design also compresses to 77 %% (as the benchmark's)")
     parser.add_argument("--set", action="append", metavar="section.key=VALUE",
                         help="override a value of the model scene, e.g. --set structure.seed=101 (other model seeds)")
     parser.add_argument("--executor", choices=("auto", "serial", "local"), default="auto")
@@ -50,25 +55,32 @@ def main() -> int:
     scene = selftest.model_scene(selftest.model_table(args.particles, raw=raw))
     scene = scene.with_overrides(parse_set(args.set)) if args.set else scene
     candidates = selftest.library_effects()
+    design = selftest.DESIGN + ((selftest.DENSIFICATION_TEST,) if args.densification else ())
     t_by_quantity: dict[str, list[float]] = {}
     t_by_segment: dict[tuple, list[float]] = {}
+    t_by_candidate: dict[str, list[float]] = {}
     dofs, flagged = [], []
     with tempfile.TemporaryDirectory(prefix="aerowarp-null-") as tmp:
         cache = RunCache(args.cache or Path(tmp) / "cache")
         with Executor(backend=args.executor, workers=args.workers, cache=cache, progress=True) as executor:
             for case in selftest.make_cases(0, args.nulls, 0):
-                targets = load_targets(selftest.write_dataset(Path(tmp) / f"null_{case.index:02d}", case, scene, executor))
-                report = diagnose(scene, targets, candidates=candidates, executor=executor, model_seeds=args.model_seeds)
+                targets = load_targets(selftest.write_dataset(Path(tmp) / f"null_{case.index:02d}", case, scene, executor,
+                                                              design=design))
+                report = diagnose(scene, targets, candidates=candidates, executor=executor, model_seeds=args.model_seeds,
+                                  signature_seeds=args.signature_seeds)
                 for row in report["residual_segments_after_base_retune"]:
                     t_by_quantity.setdefault(row["quantity"], []).append(row["t"])
                     t_by_segment.setdefault((row["test"], row["quantity"], row["regime"], row["shape"]), []).append(row["t"])
                     dofs.append(row["dof"])
+                for row in report["candidates"]:
+                    t_by_candidate.setdefault(row["effect"], []).append(row["t"])
                 if report["verdict"]["kind"] != "none":
                     flagged.append((case.index, report["verdict"]["text"][:100]))
 
     dof = float(np.median(dofs))
     law = float(np.sqrt(dof / (dof - 2.0))) if dof > 2 else float("inf")
-    print(f"\n{scene.structure.particles} particles, {args.model_seeds} model seeds, {args.nulls} null datasets; "
+    print(f"\n{scene.structure.particles} particles, {args.model_seeds} model seeds, {args.signature_seeds} signature seeds, "
+          f"{args.nulls} null datasets; "
           f"residual-segment t after the base re-tune (Student t law at the median dof {dof:.1f}: spread {law:.2f}, "
           f"share beyond |t| > 3 {2 * stats.t(dof).sf(3.0):.3f})")
     for quantity, ts in t_by_quantity.items():
@@ -80,6 +92,9 @@ def main() -> int:
           f"over {len(means)} segments present in all; furthest from 0:")
     for mean, key in means[:5]:
         print(f"  {mean:+.2f}  {' '.join(key)}")
+    print("candidates' t (one-sided towards the effect; mean and spread over the null datasets; law: 0 and 1):")
+    for name, ts in sorted(t_by_candidate.items(), key=lambda item: -abs(np.mean(item[1]))):
+        print(f"  {name:26s} mean {np.mean(ts):+.2f}  spread {np.std(ts):.2f}  max {np.max(ts):+.1f}")
     print(f"flagged: {len(flagged)}/{args.nulls}" + "".join(f"\n  null {index}: {text}" for index, text in flagged))
     return 0
 

@@ -22,7 +22,7 @@ from aerowarp.fit.cache import RunCache, default_cache_folder
 from aerowarp.fit.compare import load_targets
 from aerowarp.fit.diagnose import diagnose, format_report
 from aerowarp.fit.executor import Executor
-from aerowarp.fit.selftest import DATA_SEED_BASE, MODEL_SEEDS, Case, library_effects, write_dataset
+from aerowarp.fit.selftest import DATA_SEED_BASE, Case, library_effects, write_dataset
 from aerowarp.fit.test_plan import pairs_from_diagnosis, plan_tests, write_plan
 from aerowarp.jsonable import dumps
 from aerowarp.outputs import atomic_dir
@@ -38,7 +38,8 @@ def main() -> None:
     parser.add_argument("--effect", default="close_dead_ends", help="the hidden effect")
     parser.add_argument("--strength", type=float, default=0.6, help="its strength [its parameter's unit]")
     parser.add_argument("--against", default="granular_hardening,rate_dependent_bonds,none", metavar="NAME,NAME")
-    parser.add_argument("--model-seeds", type=int, default=MODEL_SEEDS)
+    parser.add_argument("--model-seeds", type=int, default=8,
+                        help="model structure seeds of the diagnosis and the plan; its signatures run on as many more (default 8)")
     parser.add_argument("--executor", choices=("auto", "serial", "local"), default="auto")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--cache", type=Path, default=None, help="run cache (default: aerowarp's)")

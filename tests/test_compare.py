@@ -212,6 +212,7 @@ def test_the_model_error_against_a_truth_model_ignores_the_measurements_and_thei
 
 
 @pytest.mark.parametrize("option,value,why", [("--extra-signature-seeds", "-1", "must be 0 or more"),
+                                              ("--model-seeds", "0", "at least 1"), ("--signature-seeds", "0", "at least 1"),
                                               ("--alpha", "0", "between 0 and 1"), ("--guard-alpha", "1.5", "between 0 and 1")])
 def test_diagnose_refuses_a_bad_count_or_level_before_writing(tmp_path, capsys, option, value, why):
     from pathlib import Path

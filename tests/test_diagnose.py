@@ -8,7 +8,7 @@ from scipy import stats
 
 from aerowarp.fit.diagnose import (LEFTOVER_RELIABILITY_TARGET, REFINE_MIN_RELIABILITY, NoiseEstimate, bounded_coefficient,
                                    check_on_fitted_model, complete_first, drop_p_value, encompassing_first, format_report,
-                                   linear_diagnosis, measure_leftover_again, needs_refinement, orthonormal_basis,
+                                   linear_diagnosis, measure_leftover_again, needs_refinement, noise_terms, orthonormal_basis,
                                    project_out, refine_best_candidate)
 from aerowarp.fit.error_measures import overall_error, regime_errors
 from aerowarp.fit.regimes import densification_onset, detect_regimes
@@ -49,6 +49,28 @@ def test_correlation_length_is_recovered_from_replicates():
     rng = np.random.default_rng(1)
     deviations = np.vstack([noise(rng) for _ in range(40)])
     assert correlation_length_from_deviations(X, deviations) == pytest.approx(0.05, rel=0.2)
+
+
+def test_the_replicate_noise_of_one_tests_quantities_is_one_term_with_their_covariance():
+    """A test's quantities (stress, lateral strain) come from the same replicate specimens, so their scatter is
+    correlated: the variance of a statistic weighing both alike is their joint term's, which on average matches the
+    statistic's actual scatter over repeated experiments; a term per quantity would give half of it here."""
+    rng = np.random.default_rng(4)
+    n, repeats = 5, 600
+    w = np.concatenate([np.ones(X.size), 0.5 * np.ones(X.size), np.ones(X.size)]) / X.size   # stress, lateral, other test
+    statistics, estimates = [], []
+    for _ in range(repeats):
+        specimens = np.vstack([noise(rng) for _ in range(n)])          # one specimen's scatter, shared by its quantities
+        other = np.vstack([noise(rng) for _ in range(n)])              # the other test's own specimens
+        quantity = [specimens, 0.5 * specimens, other]
+        means = [q.mean(axis=0) for q in quantity]
+        test_blocks = [Block(t, name, "curve", X, X, m, np.ones_like(X), 0.05, LABELS, 1.0, replicate_deviations=q - m)
+                       for t, name, m, q in zip(("a", "a", "b"), ("stress_pa", "lateral_strain", "stress_pa"), means, quantity)]
+        terms = noise_terms(test_blocks, [[np.zeros(X.size)] * 3] * 2)
+        statistics.append(float(w @ np.concatenate(means)))
+        estimates.append(sum(float(np.sum((term.rows @ w) ** 2)) for term in terms))
+        assert [term.dof for term in terms] == [n - 1, n - 1, 1.0]
+    assert np.mean(estimates) == pytest.approx(np.var(statistics), rel=0.15)
 
 
 def test_projection_removes_what_base_parameters_absorb():
@@ -188,7 +210,7 @@ def test_a_leftover_names_its_candidate_only_where_its_signature_is_trusted_to_s
     assert noisy[True][1] < REFINE_MIN_RELIABILITY
     assert law["kind"] == "effect" and law["effect"] == "level" and "it leaves a residual in regime plateau (b" in law["text"]
     assert structural["kind"] == "unexplained" and structural["partial_candidate"] == "level"
-    assert "level alone would explain" in structural["text"] and "it changes the structure): diagnose with more --model-seeds" in structural["text"]
+    assert "level alone would explain" in structural["text"] and "it changes the structure): diagnose with more --signature-seeds" in structural["text"]
     assert "not together with the rest of the data" not in structural["text"]
     reliable = verdicts(91, 1.0)
     assert reliable[True][1] >= REFINE_MIN_RELIABILITY and reliable[True][0]["kind"] == "effect"

@@ -30,7 +30,7 @@ from aerowarp.scene import read_scene_table
 @pytest.mark.slow
 def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
     out = run_selftest(n_per_effect=1, n_null=1, outside=0, effects=["densification_stiffening"], backend="serial",
-                       model_seeds=2, replicates=3,
+                       model_seeds=2, signature_seeds=2, replicates=3,
                        cache_folder=tmp_path / "cache", folder=tmp_path / "cases", progress=False)
     cases = out["cases"]
     assert [c["hidden"] for c in cases] == ["densification_stiffening", None]
@@ -95,7 +95,7 @@ def test_the_outside_effects_right_regimes_are_the_designs_regimes(tmp_path):
     noise-free signature under the design's noise (here 2 model seeds, 3 replicates)."""
     with outside_registered(), Executor(backend="serial", cache=RunCache(tmp_path / "cache"), progress=False) as executor:
         signature = outside_signature(model_scene(), executor, tmp_path, hidden_overrides(model_scene(), OUTSIDE, 0.9),
-                                      model_seeds=2, replicates=3)
+                                      model_seeds=2, signature_seeds=2, replicates=3)
     places = set(REGIMES) | {f"feature:{name}" for name in selftest.AS_MADE_FEATURES}   # a feature is its own segment
     assert signature and len({row["regime"] for row in signature}) == len(signature) <= len(places)
     assert [row["p_corrected"] for row in signature] == sorted(row["p_corrected"] for row in signature)
@@ -105,17 +105,39 @@ def test_the_outside_effects_right_regimes_are_the_designs_regimes(tmp_path):
 
 def test_the_seeds_a_noisy_signature_is_measured_again_on_are_new_to_the_diagnosis_and_the_data():
     scene = model_scene()
-    model, signature = set(model_seeds_of(scene, 8)), set(signature_seeds_of(scene, 8))
-    more = extension_seeds_of(scene, 8, 8)
-    assert len(set(more)) == 8 and not set(more) & (model | signature)
-    assert max(more) < selftest.DATA_SEED_BASE and extension_seeds_of(scene, 8, 0) == []
+    for model_count, signature_count in ((8, None), (selftest.MODEL_SEEDS, selftest.SIGNATURE_SEEDS)):
+        model = set(model_seeds_of(scene, model_count))
+        signature = set(signature_seeds_of(scene, model_count, signature_count))
+        more = extension_seeds_of(scene, model_count, 3 * 16, signature_count)   # step 2's, then step 9's at most
+        assert len(model) == model_count and len(signature) == (signature_count or model_count)
+        assert len(set(more)) == 48 and not set(more) & (model | signature) and not model & signature
+        assert max(more) < selftest.REFERENCE_DATA_SEED and extension_seeds_of(scene, model_count, 0) == []
     with pytest.raises(InputError, match="extra-signature-seeds"):
         extension_seeds_of(scene, 8, -1)
+
+
+def test_each_test_of_a_synthetic_case_has_its_own_specimens(tmp_path, monkeypatch):
+    """Every test's replicates are other structures than every other test's, the reference's and every case's."""
+    from aerowarp.fit import compare as compare_module
+    design = selftest.DESIGN + (selftest.DENSIFICATION_TEST,)
+    seen = []
+
+    def recorded(scenes, executor=None, desc="", labels=None):
+        seen.extend(int(scene.structure.seed) for scene in scenes)
+        raise StopIteration
+
+    monkeypatch.setattr(compare_module, "run_scenes", recorded)
+    for case in [*make_cases(0, 2, 0, seed=3), selftest.Case(-1, None, 0.0, data_seed=selftest.REFERENCE_DATA_SEED)]:
+        with pytest.raises(StopIteration):
+            selftest.write_dataset(tmp_path / str(case.index), case, model_scene(), None,
+                                   replicates=selftest.DATA_SEEDS_PER_TEST, design=design)
+    assert len(seen) == len(set(seen)) == 3 * len(design) * selftest.DATA_SEEDS_PER_TEST
 
 
 def test_the_cli_defaults_are_the_designs():
     assert selftest_cmd.DEFAULT_REPLICATES == selftest.REPLICATES
     assert selftest_cmd.DEFAULT_MODEL_SEEDS == selftest.MODEL_SEEDS
+    assert selftest_cmd.DEFAULT_SIGNATURE_SEEDS == selftest.SIGNATURE_SEEDS
     assert selftest_cmd.DEFAULT_OBSERVED.split(",") == list(selftest.OBSERVED)
 
 
@@ -397,7 +419,7 @@ def test_a_paired_case_diagnoses_the_same_specimens_without_the_effect_and_its_t
     results = []
     for index, (t_with, t_without, kind) in enumerate([(6.5, 1.0, "effect"), (2.9, 1.2, "none")]):
         reports[:] = [report(kind, "rolling_resistance" if kind == "effect" else None, t_with), report("none", None, t_without)]
-        case = selftest.Case(index, "rolling_resistance", 0.1, data_seed=selftest.DATA_SEED_BASE + 17 * index)
+        case = selftest.Case(index, "rolling_resistance", 0.1, data_seed=selftest.DATA_SEED_BASE + selftest.DATA_SEEDS_PER_CASE * index)
         results.append(selftest.run_case(case, "the model", None, tmp_path, add=False, paired=True))
         twin = written[-1][1]
         assert written[-1][0] == f"case_{index:02d}_without"

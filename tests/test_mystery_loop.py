@@ -60,7 +60,8 @@ def test_the_readme_loop_finds_the_hidden_effect_and_the_error_falls(tmp_path, c
     fitted = tmp_path / "with_cryo.toml"
     assert main(["add-effect", str(MODEL), "cryogenic_bonds", "--data", str(DATA), "--out", str(fitted), *runs]) == 0
     before, after = map(float, re.search(r"error fell from ([0-9.]+) to ([0-9.]+)", fitted.read_text()).groups())
-    assert after < 0.5 * before
+    noise_level = float(re.search(r"to [0-9.]+ \(mean relative RMS over tests; noise level ([0-9.]+)", capsys.readouterr().out).group(1))
+    assert after < 0.6 * before and after <= noise_level   # what is left is the measured scatter's
     assert 1.5 <= load_scene(fitted).get("effects")["cryogenic_bonds"].stiffening <= 3.5   # hidden: 2.5
 
     assert main(["diagnose", str(fitted), "--data", str(DATA), "--out", str(tmp_path / "diag2"), *runs]) == 0

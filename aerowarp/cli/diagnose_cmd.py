@@ -26,26 +26,26 @@ def register(subparsers) -> None:
                              "alignment (default 0.01)")
     parser.add_argument("--model-seeds", type=int, default=4, metavar="K",
                         help="structure seeds of the model (default 4): their scatter is measured and enters the noise; 1 assumes "
-                             "the model scatters like one more specimen. The signatures run on K further seeds")
+                             "the model scatters like one more specimen")
+    parser.add_argument("--signature-seeds", type=int, default=None, metavar="S",
+                        help="further structure seeds on which the base sensitivities and the candidates' signatures run "
+                             "(default: K). With many replicates the model's scatter is most of the noise: raise K before S")
     parser.add_argument("--extra-signature-seeds", type=int, default=None, metavar="N",
                         help="further seeds on which a candidate whose signature is noisy (reliability below 4) is measured "
-                             "again (default: K; 0: none)")
+                             "again (default: S; 0: none)")
     parser.set_defaults(func=run)
 
 
 def run(args) -> int:
     from ..jsonable import dumps
     from ..fit.diagnose import DEFAULT_BASE_PARAMETERS, diagnose, format_report
-    from ..errors import InputError
-    if args.model_seeds < 1:
-        raise InputError("--model-seeds", None, f"must be at least 1, got {args.model_seeds}", "give 4 (or 1 to assume the model's scatter)")
     levels = {name: level for name, level in (("alpha", args.alpha), ("guard_alpha", args.guard_alpha)) if level is not None}
     scene, targets = load_inputs(args)
     candidates = [c.strip() for c in args.candidates.split(",")] if args.candidates else None
     base = [b.strip() for b in args.base.split(",")] if args.base else DEFAULT_BASE_PARAMETERS
     with atomic_dir(args.out, args.overwrite) as tmp, executor_from_args(args) as executor:
         report = diagnose(scene, targets, candidates, base, executor, model_seeds=args.model_seeds,
-                          extra_signature_seeds=args.extra_signature_seeds, **levels)
+                          signature_seeds=args.signature_seeds, extra_signature_seeds=args.extra_signature_seeds, **levels)
         text = format_report(report)
         (tmp / "diagnosis.json").write_text(dumps(report, indent=2) + "\n")
         (tmp / "diagnosis.txt").write_text(text + "\n")

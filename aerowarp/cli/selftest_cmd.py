@@ -7,7 +7,8 @@ import sys
 from pathlib import Path
 
 DEFAULT_REPLICATES = 10   # aerowarp.fit.selftest.REPLICATES (kept literal: the CLI does not import the fit stack at start-up)
-DEFAULT_MODEL_SEEDS = 8   # aerowarp.fit.selftest.MODEL_SEEDS
+DEFAULT_MODEL_SEEDS = 24   # aerowarp.fit.selftest.MODEL_SEEDS
+DEFAULT_SIGNATURE_SEEDS = 8   # aerowarp.fit.selftest.SIGNATURE_SEEDS
 DEFAULT_OBSERVED = ("lateral_strain,broken_bond_fraction,shear_broken_bond_fraction,"   # aerowarp.fit.selftest.OBSERVED
                     "bet_surface_area_m2_per_kg")
 
@@ -29,8 +30,10 @@ def register(subparsers) -> None:
                         help=f"replicate specimens per synthetic test (default {DEFAULT_REPLICATES})")
     parser.add_argument("--model-seeds", type=int, default=DEFAULT_MODEL_SEEDS,
                         help=f"model structure seeds in the diagnosis (default {DEFAULT_MODEL_SEEDS})")
+    parser.add_argument("--signature-seeds", type=int, default=DEFAULT_SIGNATURE_SEEDS,
+                        help=f"structure seeds of the signatures and base sensitivities (default {DEFAULT_SIGNATURE_SEEDS})")
     parser.add_argument("--extra-signature-seeds", type=int, default=None, metavar="N",
-                        help="further seeds for a candidate whose signature is noisy (default: the model seeds; 0: none)")
+                        help="further seeds for a candidate whose signature is noisy (default: the signature seeds; 0: none)")
     parser.add_argument("--scene", type=Path, default=None,
                         help="the model scene to test the diagnosis on (default: scenes/hidden_effects_ci.toml's CI model)")
     parser.add_argument("--particles", type=int, default=None,
@@ -64,7 +67,8 @@ def run(args) -> int:
     raw = read_scene_table(args.scene) if args.scene else None
     effects = [e.strip() for e in args.effects.split(",")] if args.effects else None
     out = run_selftest(args.per_effect, args.null, args.outside, args.seed, effects, args.workers, args.executor,
-                       cache_folder=args.cache, model_seeds=args.model_seeds, replicates=args.replicates,
+                       cache_folder=args.cache, model_seeds=args.model_seeds,
+                       signature_seeds=args.signature_seeds, replicates=args.replicates,
                        extra_signature_seeds=args.extra_signature_seeds, flexure=args.flexure, densification=args.densification,
                        add=not args.verdicts_only,
                        paired=args.paired,

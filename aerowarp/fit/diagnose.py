@@ -15,8 +15,8 @@ Method (linear, with common random numbers):
    only chooses the test directions; the noise itself is *measured*;
 2. base-parameter sensitivities J_b (finite differences of the model in each base parameter) and each
    candidate's signature s_k (the change of the model when the effect moves from null to its probe
-   strength), each a per-seed change on K *other* structure seeds (common random numbers within a
-   signature) and averaged, whitened. The signatures' seeds are disjoint from the model's of step 1:
+   strength), each a per-seed change on S *other* structure seeds (``signature_seeds``, default K; common
+   random numbers within a signature) and averaged, whitened. The signatures' seeds are disjoint from the model's of step 1:
    an effect that decorrelates the DEM trajectory (chaos) carries the base runs' seed noise into its
    signature with a minus sign, and on the same seeds that noise would correlate with the residual's
    and bias every t upwards (false positives on data with nothing hidden). A signature whose reliability
@@ -38,7 +38,8 @@ Method (linear, with common random numbers):
    model) is named when the data follow its signal part; each resolvable candidate is tested along its own
    projected signature u = P s_k: t = u . z / sqrt(Var(u . z)),
    where Var(u . z) is the sum over the independent noise sources actually observed (each test's
-   replicate deviations, n - 1 dof; the K model seeds' deviations, K - 1 dof; stated noise, known),
+   replicate deviations, all its quantities together, since they are the same specimens', n - 1 dof; the K
+   model seeds' deviations, K - 1 dof; stated noise, known),
    with the Welch-Satterthwaite effective dof; the p-value is one-sided where the null is a bound
    (every built-in effect), adjusted for the number of candidates tested by single-step min-P
    (:func:`~aerowarp.fit.multiplicity.min_p_adjusted`, the candidates' t statistics jointly Gaussian with
@@ -233,7 +234,7 @@ def untrusted_leftover_note(verdict: dict, fits: dict[str, dict[str, float]], ro
     return (f"; {row['effect']} alone would explain {named['leftover_explained_fraction']:.0%} of it at "
             f"{named['leftover_coefficient']:.2g} probe strengths, but its signature is too noisy to size it there "
             f"(reliability {row['signature_reliability']:.2g}, below {REFINE_MIN_RELIABILITY:g}, and {why}): diagnose "
-            "with more --model-seeds to measure it on more seeds")
+            "with more --signature-seeds to measure it on more seeds")
 
 
 def needs_refinement(row: dict, measured_at: float) -> bool:
@@ -633,23 +634,32 @@ DEFAULT_BASE_STEP = 0.25
 """Relative finite-difference step [1] of the base-parameter sensitivities."""
 
 
-def signature_seeds_of(scene, count: int) -> list[int]:
-    """The structure seeds [1] of the base sensitivities and candidate signatures (step 2): the ``count`` seeds after
-    the model's own (:func:`~aerowarp.fit.compare.model_seeds_of`), so that their noise is independent of the residual's."""
+def signature_seeds_of(scene, count: int, signatures: int | None = None) -> list[int]:
+    """The structure seeds [1] of the base sensitivities and candidate signatures (step 2): the ``signatures``
+    (default ``count``) seeds after the model's ``count`` (:func:`~aerowarp.fit.compare.model_seeds_of`), so that
+    their noise is independent of the residual's."""
     from .compare import model_seeds_of
-    return [seed + max(int(count), 1) for seed in model_seeds_of(scene, count)]
+    first = model_seeds_of(scene, count)[-1] + 1
+    return [first + j for j in range(max(int(count if signatures is None else signatures), 1))]
 
 
-def extension_seeds_of(scene, count: int, extra: int) -> list[int]:
+def extension_seeds_of(scene, count: int, extra: int, signatures: int | None = None) -> list[int]:
     """The ``extra`` structure seeds [1] on which step 2 re-measures a noisy signature: after the model's ``count``
-    seeds and the ``count`` signature seeds (:func:`signature_seeds_of`), so disjoint from both."""
+    seeds and the ``signatures`` signature seeds (:func:`signature_seeds_of`), so disjoint from both."""
     from ..errors import InputError
-    from .compare import model_seeds_of
     if int(extra) < 0:
         raise InputError("--extra-signature-seeds", None, f"must be 0 or more, got {extra}",
                          "give 0 to measure every signature on the K signature seeds only")
-    first = model_seeds_of(scene, count)[0] + 2 * max(int(count), 1)
+    first = signature_seeds_of(scene, count, signatures)[-1] + 1
     return [first + j for j in range(int(extra))]
+
+
+def check_seeds(model_seeds: int, signature_seeds: int) -> None:
+    """Refuse a seed count [1] below 1, naming its option."""
+    from ..errors import InputError
+    for option, count in (("--model-seeds", model_seeds), ("--signature-seeds", signature_seeds)):
+        if int(count) < 1:
+            raise InputError(option, None, f"must be at least 1, got {count}", "give a positive number, such as 4")
 
 
 def check_levels(alpha: float, guard_alpha: float) -> None:
@@ -708,7 +718,10 @@ DEFAULT_MODEL_SEEDS = 4
 def noise_terms(blocks: Sequence[Block], model_per_seed: Sequence[list[np.ndarray]] | None) -> list[VarianceTerm]:
     """The independent noise sources of (measured mean - model mean), as stacked raw-unit rows:
 
-    - per block with replicate curves: the replicates' deviations (covariance of their mean, n - 1 dof);
+    - per test with replicate curves: the replicates' deviations of all its quantities together (covariance of
+      their mean, n - 1 dof): the stress, lateral strain and broken bonds of one replicate are one specimen's, so
+      their scatter is correlated; separate terms per quantity would miss that covariance and understate the
+      variance of any statistic that weighs two quantities of one test alike;
     - per block without: its stated noise or a feature's standard deviation (``data_sigma``, ``data_dof``);
     - the model: its K structure seeds' deviations from their mean (K - 1 dof), or, with one seed, one
       more specimen like the data's.
@@ -716,33 +729,35 @@ def noise_terms(blocks: Sequence[Block], model_per_seed: Sequence[list[np.ndarra
     sizes = [b.n for b in blocks]
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
     total = int(offsets[-1])
+
+    def placed(rows_of: dict[int, np.ndarray]) -> np.ndarray:
+        """The rows of some blocks (``{block index: (m, n_block)}``, the same m) in the stacked layout."""
+        m = next(iter(rows_of.values())).shape[0]
+        full = np.zeros((m, total))
+        for k, rows in rows_of.items():
+            full[:, offsets[k]:offsets[k + 1]] = rows
+        return full
+
+    replicated: dict[tuple[str, int], dict[int, np.ndarray]] = {}
     terms, specimen_terms = [], []
     for k, block in enumerate(blocks):
-        rows = None
         if block.replicate_deviations is not None and np.shape(block.replicate_deviations)[0] >= 2:
             dev = np.asarray(block.replicate_deviations, float)
-            n, dof = dev.shape[0], float(dev.shape[0] - 1)
-            rows = dev / math.sqrt(n * (n - 1))
-            specimen = dev / math.sqrt(n - 1)
-            source = f"{block.test_id}.{block.quantity}: {n} replicates"
+            replicated.setdefault((block.test_id, dev.shape[0]), {})[k] = dev
         elif block.data_sigma is not None:
-            sigma = np.asarray(block.data_sigma, float)
-            cov = dataclasses.replace(block, sigma=sigma).covariance()
+            cov = dataclasses.replace(block, sigma=np.asarray(block.data_sigma, float)).covariance()
             rows = np.linalg.cholesky(cov + 1e-12 * np.mean(np.diag(cov)) * np.eye(block.n)).T
-            dof, specimen = float(block.data_dof), rows
             source = f"{block.test_id}.{block.quantity}: {block.noise_source}"
-        if rows is None:
-            continue
-        full = np.zeros((rows.shape[0], total))
-        full[:, offsets[k]:offsets[k + 1]] = rows
-        terms.append(VarianceTerm(full, dof, source))
-        spec = np.zeros((specimen.shape[0], total))
-        spec[:, offsets[k]:offsets[k + 1]] = specimen
-        specimen_terms.append(VarianceTerm(spec, dof, f"model seed taken as one specimen like {source}"))
+            terms.append(VarianceTerm(placed({k: rows}), float(block.data_dof), source))
+            specimen_terms.append(VarianceTerm(placed({k: rows}), float(block.data_dof), f"model seed taken as one specimen like {source}"))
+    for (test_id, n), deviations in replicated.items():
+        source = f"{test_id} ({', '.join(blocks[k].quantity for k in deviations)}): {n} replicates"
+        terms.append(VarianceTerm(placed({k: d / math.sqrt(n * (n - 1)) for k, d in deviations.items()}), float(n - 1), source))
+        specimen_terms.append(VarianceTerm(placed({k: d / math.sqrt(n - 1) for k, d in deviations.items()}), float(n - 1),
+                                           f"model seed taken as one specimen like {source}"))
     if model_per_seed is not None and len(model_per_seed) >= 2:
         stacked = np.vstack([stack_blocks(p) for p in model_per_seed])
-        term = mean_deviation_term(stacked - stacked.mean(axis=0), f"model: {len(model_per_seed)} structure seeds")
-        terms.append(term)
+        terms.append(mean_deviation_term(stacked - stacked.mean(axis=0), f"model: {len(model_per_seed)} structure seeds"))
     else:
         terms += specimen_terms
     return terms
@@ -751,14 +766,17 @@ def noise_terms(blocks: Sequence[Block], model_per_seed: Sequence[list[np.ndarra
 def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_parameters: Sequence[str] = DEFAULT_BASE_PARAMETERS,
              executor=None, alpha: float = DEFAULT_ALPHA, guard_alpha: float = DEFAULT_GUARD_ALPHA,
              ambiguity_chi2: float = DEFAULT_AMBIGUITY_CHI2, base_step: float = DEFAULT_BASE_STEP, model_seeds: int = DEFAULT_MODEL_SEEDS,
-             extra_signature_seeds: int | None = None) -> dict:
-    """Simulate the base model, its base-parameter sensitivities and every candidate's signature on the same
-    ``model_seeds`` structure seeds (common random numbers), then :func:`linear_diagnosis` with the noise
-    measured from the replicates and the model's seeds. The base model of the residual runs on the scene's
-    seeds (:func:`~aerowarp.fit.compare.model_seeds_of`, as ``compare``), the sensitivities and signatures
-    on the next ``model_seeds`` seeds (module docstring, step 2); a candidate whose signature reliability is below
-    :data:`RELIABILITY_TARGET` is measured on ``extra_signature_seeds`` more (default ``model_seeds``; 0: none),
-    :func:`extension_seeds_of`. Returns the JSON-ready report."""
+             signature_seeds: int | None = None, extra_signature_seeds: int | None = None) -> dict:
+    """Simulate the base model, its base-parameter sensitivities and every candidate's signature (each on the same
+    structure seeds with and without its change: common random numbers), then :func:`linear_diagnosis` with the
+    noise measured from the replicates and the model's seeds. The base model of the residual runs on the scene's
+    ``model_seeds`` seeds (:func:`~aerowarp.fit.compare.model_seeds_of`, as ``compare``), the sensitivities and
+    signatures on the next ``signature_seeds`` (default ``model_seeds``; module docstring, step 2); a candidate whose
+    signature reliability is below :data:`RELIABILITY_TARGET` is measured on ``extra_signature_seeds`` more (default
+    ``signature_seeds``; 0: none), :func:`extension_seeds_of`. The model's seeds set the residual's share of model
+    noise, the signatures' the candidates' directions: where the data's replicates are many, the model's own seed
+    scatter is most of the noise, and more model seeds buy the most power for the fewest runs. Returns the JSON-ready
+    report."""
     from ..effects.base import get_effect, list_effects
     from .compare import comparable, model_seeds_of, predictions, run_scenes, scenes_for_targets
     from .targets import designs_present, simulated_targets, skipped_tests
@@ -769,9 +787,12 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     effects = [get_effect(n, "--candidates") for n in names if n not in present]
     base_values = {p: _get_path(scene, p) for p in base_parameters}
     seeds = model_seeds_of(scene, model_seeds)
-    signature_seeds = signature_seeds_of(scene, model_seeds)
+    signature_count = model_seeds if signature_seeds is None else int(signature_seeds)
     check_levels(alpha, guard_alpha)
-    more = extension_seeds_of(scene, model_seeds, model_seeds if extra_signature_seeds is None else extra_signature_seeds)
+    check_seeds(model_seeds, signature_count)
+    signature_seeds = signature_seeds_of(scene, model_seeds, signature_count)
+    more = extension_seeds_of(scene, model_seeds, signature_count if extra_signature_seeds is None else extra_signature_seeds,
+                              signature_count)
 
     base_scenes = scenes_for_targets(scene, sims)
     records: dict[tuple[str, int, int], dict] = {}
@@ -879,7 +900,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
         return candidate(effect, label, coefficient)
 
     def on_more_seeds(name: str, count: int) -> Candidate:   # step 9: the extension seeds after step 2's
-        further = extension_seeds_of(scene, model_seeds, len(more) + count)[len(more):]
+        further = extension_seeds_of(scene, model_seeds, len(more) + count, signature_count)[len(more):]
         return on_seeds_too([name], further, "diagnose: a noisy leftover's seeds")[name]
 
     def refine(first: dict, candidates: Sequence[Candidate]) -> dict:

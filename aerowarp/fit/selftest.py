@@ -158,8 +158,18 @@ class Case:
 
 DATA_SEED_BASE = 1000
 """Structure seed [1] of the first case's first replicate specimen: above the model's and its signatures' seeds."""
-DATA_SEEDS_PER_CASE = 17
-"""Structure seeds [1] each case owns: its replicate specimens take the first ``replicates`` of them."""
+DATA_SEEDS_PER_TEST = 17
+"""Structure seeds [1] each test of a case owns: its replicate specimens take the first ``replicates`` of them."""
+MAX_DESIGN_TESTS = 6
+"""Tests [1] a synthetic design may hold."""
+DATA_SEEDS_PER_CASE = MAX_DESIGN_TESTS * DATA_SEEDS_PER_TEST
+"""Structure seeds [1] each case owns: test j of its design takes the ``DATA_SEEDS_PER_TEST`` from j times that on.
+A laboratory cuts a new specimen for every test (a compression to failure cannot be repeated), so each test's
+replicates are other structures than the next test's: the data's scatter is independent from test to test, as the
+diagnosis's noise terms take it (:func:`aerowarp.fit.diagnose.noise_terms`)."""
+REFERENCE_DATA_SEED = DATA_SEED_BASE - DATA_SEEDS_PER_CASE
+"""First structure seed [1] of the reference null dataset (:func:`outside_signature`): below every case's, above the
+model's, its signatures' and their extensions'."""
 DATA_SEEDS_PER_DRAW = 100_000
 """Data structure seeds [1] a draw (``seed``) spans: draws with different seeds share no specimen."""
 
@@ -168,7 +178,7 @@ def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: i
     """Cases covering every library effect ``n_per_effect`` times, ``n_null`` null cases and ``outside`` outside-library
     ones. Case k's specimens have the structure seeds from DATA_SEED_BASE + DATA_SEEDS_PER_DRAW seed +
     DATA_SEEDS_PER_CASE k on, so two designs with the same ``seed`` share the specimens (and the noise) of their equal
-    case indices, and a different ``seed`` draws new ones (e.g. more null data sets, disjoint from a main run's)."""
+    case indices and test places, and a different ``seed`` draws new ones (e.g. more null data sets, disjoint from a main run's)."""
     rng = np.random.default_rng(seed)
     cases = []
     names = library_effects() if effects is None else list(effects)
@@ -274,8 +284,12 @@ AS_MADE_FEATURES = {"bet_surface_area_m2_per_kg": "specific_surface_area_initial
 """Features measured on each specimen before its test (measured name -> the run summary's value on its first row):
 the BET specific surface area of the as-made aerogel (thesis Table 4, 0 % row). A structure that differs from the
 model's (other particles, pruned branches) shows here; a bond law cannot move it."""
-MODEL_SEEDS = 8
-"""Structure seeds of the model in the diagnosis (their scatter is part of the noise)."""
+MODEL_SEEDS = 24
+"""Structure seeds [1] of the model in the diagnosis. Against ``REPLICATES`` specimens per test the model's seed
+scatter is most of the noise: three times the signatures' seeds cost 4 runs a seed and cut that share by three."""
+SIGNATURE_SEEDS = 8
+"""Structure seeds [1] of the base sensitivities and the candidates' signatures in the diagnosis (a noisy signature
+gets as many more, step 2)."""
 
 
 def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = REPLICATES, noise_rel: float = 0.02,
@@ -284,8 +298,8 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
     """Simulate the case's data (hidden effect on, data seeds) and write ``dataset.toml`` + curve CSVs: stress
     and each ``observed`` curve column, each with correlated noise of ``noise_rel`` of its own scale, and each
     ``observed`` as-made feature (:data:`AS_MADE_FEATURES`) of the first test's specimens, one value per specimen
-    with independent noise of ``noise_rel`` (every test's specimens have the same structure seeds). ``design``: the
-    tests (:data:`DESIGN`, or with :data:`FLEXURE_TEST`)."""
+    with independent noise of ``noise_rel``. Each test has its own specimens (:data:`DATA_SEEDS_PER_CASE`). ``design``:
+    the tests (:data:`DESIGN`, or with :data:`FLEXURE_TEST`)."""
     import tomli_w
     from ..lab.cyclic import turning_points
     from .compare import run_scenes
@@ -294,15 +308,19 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
     if unknown:
         raise InputError("selftest", "observables", f"{unknown[0]!r} is not a synthetic observable",
                          f"use any of {', '.join([*OBSERVABLE_COLUMNS, *AS_MADE_FEATURES])}")
-    if not 1 <= replicates <= DATA_SEEDS_PER_CASE:
-        raise InputError("selftest", "replicates", f"is {replicates}; a case has {DATA_SEEDS_PER_CASE} specimen seeds",
-                         f"ask for 1 to {DATA_SEEDS_PER_CASE} replicates")
+    if not 1 <= replicates <= DATA_SEEDS_PER_TEST:
+        raise InputError("selftest", "replicates", f"is {replicates}; a test has {DATA_SEEDS_PER_TEST} specimen seeds",
+                         f"ask for 1 to {DATA_SEEDS_PER_TEST} replicates")
+    if len(design) > MAX_DESIGN_TESTS:
+        raise InputError("selftest", "design", f"has {len(design)} tests; a case has specimen seeds for {MAX_DESIGN_TESTS}",
+                         f"design at most {MAX_DESIGN_TESTS} tests")
     folder.mkdir(parents=True, exist_ok=True)
     hidden = hidden_overrides(scene, case.effect, case.strength)
     scenes, names = [], []
-    for test in design:
+    for j, test in enumerate(design):
         for r in range(replicates):
-            scenes.append(scene.with_overrides(hidden | _test_overrides(test, scene) | {"structure.seed": case.data_seed + r}))
+            seed = case.data_seed + DATA_SEEDS_PER_TEST * j + r
+            scenes.append(scene.with_overrides(hidden | _test_overrides(test, scene) | {"structure.seed": seed}))
             names.append((test, r))
     records = run_scenes(scenes, executor, desc=f"data case {case.index}")
     rng = np.random.default_rng(case.data_seed)
@@ -395,7 +413,7 @@ def relative_drop(before: float, after: float) -> float | None:
 
 
 def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_seeds: int = MODEL_SEEDS,
-             replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None,
+             signature_seeds: int = SIGNATURE_SEEDS, replicates: int = REPLICATES, observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None,
              design: tuple[dict, ...] = DESIGN, paired: bool = False) -> dict:
     """Make the case's data, diagnose, and add the named effect; the outcome as a dict. ``paired``: a library effect's
     specimens are also diagnosed without it (the module docstring): ``paired_null``, ``trace_t`` and ``detectable``."""
@@ -410,7 +428,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
 
     def diagnosed(measured):
         return diagnose(scene, measured, candidates=candidates, executor=executor, model_seeds=model_seeds,
-                        extra_signature_seeds=extra_signature_seeds)
+                        signature_seeds=signature_seeds, extra_signature_seeds=extra_signature_seeds)
 
     report = diagnosed(targets)
     verdict = report["verdict"]
@@ -469,7 +487,7 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
         out["expected_error_drop"] = outcome.expected_error_drop
         if case.effect in OUTSIDE_MECHANISMS:   # the user's next turn of the loop: diagnose the scene with the effect added
             second = diagnose(outcome.scene, targets, candidates=candidates, executor=executor, model_seeds=model_seeds,
-                              extra_signature_seeds=extra_signature_seeds)["verdict"]
+                              signature_seeds=signature_seeds, extra_signature_seeds=extra_signature_seeds)["verdict"]
             out["loop"] = {"added": named, "verdict": second["kind"], "named": second.get("effect"),
                            "regime": second.get("regime"), "verdict_text": second["text"]}
     out["seconds"] = time.perf_counter() - started
@@ -477,12 +495,13 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
 
 
 def outside_signature(scene, executor, folder: Path, hidden: dict, observed: tuple[str, ...] = OBSERVED,
-                      model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES, design: tuple[dict, ...] = DESIGN) -> list[dict]:
+                      model_seeds: int = MODEL_SEEDS, signature_seeds: int = SIGNATURE_SEEDS, replicates: int = REPLICATES,
+                      design: tuple[dict, ...] = DESIGN) -> list[dict]:
     """Where an outside mechanism (the scene changes ``hidden``, :func:`hidden_overrides`) makes the model fail, as the
     diagnosis would test it: per regime, the most significant (test, quantity, shape) segment of its noise-free
     signature ({regime, test, quantity, shape, t, p_corrected}), most significant first.
 
-    The signature is the mean over the diagnosis's ``model_seeds`` signature seeds of the change of g (the log
+    The signature is the mean over the diagnosis's ``signature_seeds`` signature seeds of the change of g (the log
     statistic), the base re-tune projected out, each segment shape t-tested with this design's noise: the
     ``replicates`` specimens of a reference null dataset and the model seeds' own scatter
     (:func:`aerowarp.fit.diagnose.noise_terms`). Measured so, a shift that the specimens' correlated scatter
@@ -491,11 +510,11 @@ def outside_signature(scene, executor, folder: Path, hidden: dict, observed: tup
     from .diagnose import NoiseEstimate, base_variants, noise_terms, orthonormal_basis, residual_segments, signature_seeds_of
     from .log_scale import log_block, log_floor, log_transform
     from .residuals import Whitener
-    case = Case(-1, None, 0.0, data_seed=999)
+    case = Case(-1, None, 0.0, data_seed=REFERENCE_DATA_SEED)
     targets = load_targets(write_dataset(folder / "outside_reference", case, scene, executor, replicates=replicates,
                                          observed=observed, design=design))
     sims = [t for t in targets if t.blocks]
-    seeds = signature_seeds_of(scene, model_seeds)
+    seeds = signature_seeds_of(scene, model_seeds, signature_seeds)
     variants = [{}, *base_variants(scene).values(), dict(hidden)]
     jobs = [scenes_for_targets(scene, sims, changes | {"structure.seed": seed}) for seed in seeds for changes in variants]
     records = run_scenes([one for job in jobs for one in job], executor, desc="outside signature")
@@ -612,7 +631,8 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
 
 def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: int = 0, effects=None, workers: int | None = None,
                  backend: str = "auto", cache_folder: Path | None = None, folder: Path | None = None, progress: bool = True,
-                 scene_raw: dict | None = None, model_seeds: int = MODEL_SEEDS, replicates: int = REPLICATES,
+                 scene_raw: dict | None = None, model_seeds: int = MODEL_SEEDS, signature_seeds: int = SIGNATURE_SEEDS,
+                 replicates: int = REPLICATES,
                  observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None, flexure: bool = False,
                  densification: bool = False, add: bool = True, paired: bool = False) -> dict:
     """The whole self-test; returns {"cases": [...], "summary": {...}, "seconds": ...}. ``flexure``: the design also
@@ -630,14 +650,15 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
             with Executor(backend=backend, workers=workers, cache=cache, progress=progress) as executor:
                 results = []
                 for case in cases:
-                    results.append(run_case(case, scene, executor, base, add=add, model_seeds=model_seeds, replicates=replicates,
+                    results.append(run_case(case, scene, executor, base, add=add, model_seeds=model_seeds,
+                                            signature_seeds=signature_seeds, replicates=replicates,
                                             observed=observed, extra_signature_seeds=extra_signature_seeds, design=design,
                                             paired=paired))
                     if progress:
                         r = results[-1]
                         print(f"case {r['case']}: hidden {r['hidden']}, {r['verdict_text']}, drop {r.get('error_drop')}", file=sys.stderr, flush=True)
                 signatures = {case.index: outside_signature(scene, executor, base, hidden_overrides(scene, case.effect, case.strength),
-                                                            observed, model_seeds, replicates, design)
+                                                            observed, model_seeds, signature_seeds, replicates, design)
                               for case in cases if case.effect in OUTSIDE_MECHANISMS}
     summary = summarize(results, signatures)
     by_case = {r["case"]: r for r in results}

@@ -4,7 +4,8 @@ effect switched on that the model scene lacks (spoiler below), as a tutorial for
 Run from the repository root:  python scenes/data/mystery/make_mystery.py [--workers 2]
 It is the hidden-effect benchmark's data maker (aerowarp.fit.selftest.write_dataset): the three tests of its
 design (a cyclic compression at the reference rate, a monotonic one at 100x the rate, one at -196 °C), 10
-replicate specimens each on structure seeds 5000-5009 (the model uses 1-8), 2 % correlated noise on every
+replicate specimens each, every test on its own structure seeds (5000-5009, 5017-5026 and 5034-5043; the model and
+its signatures use 1-8), 2 % correlated noise on every
 curve (stress, lateral strain, broken-bond fraction), and the specimens' as-made BET surface area (2 % noise).
 No acoustic-emission shear-crack column (the benchmark's default since 2026-12-21): it is written as a laboratory
 without AE classification would measure. Deterministic: the same files on any CPU.
