@@ -134,6 +134,20 @@ def test_each_test_of_a_synthetic_case_has_its_own_specimens(tmp_path, monkeypat
     assert len(seen) == len(set(seen)) == 3 * len(design) * selftest.DATA_SEEDS_PER_TEST
 
 
+def test_a_synthetic_bond_fraction_is_unbiased_and_zero_where_nothing_breaks():
+    """A fraction's noise is relative to it: its mean over many draws is the simulated value, 0 stays 0, and it stays
+    in [0, 1]; another column's noise is added at its largest value's scale."""
+    rng = np.random.default_rng(2)
+    x = np.linspace(0.0, 0.3, 60)
+    fraction = np.where(x < 0.05, 0.0, 0.4 * (x - 0.05))
+    draws = np.array([selftest.measured("broken_bond_fraction", fraction, selftest.correlated_noise(rng, x, 0.02, 0.03))
+                      for _ in range(400)])
+    assert np.all(draws[:, x < 0.05] == 0.0) and draws.min() >= 0.0 and draws.max() <= 1.0
+    assert np.abs(draws.mean(axis=0) - fraction).max() < 4 * 0.02 * fraction.max() / np.sqrt(400)
+    stress = selftest.measured("stress_pa", 1e6 * x, np.ones_like(x))
+    assert np.allclose(stress, 1e6 * x + 1e6 * 0.3)
+
+
 def test_the_cli_defaults_are_the_designs():
     assert selftest_cmd.DEFAULT_REPLICATES == selftest.REPLICATES
     assert selftest_cmd.DEFAULT_MODEL_SEEDS == selftest.MODEL_SEEDS

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 DEFAULT_REPLICATES = 10   # aerowarp.fit.selftest.REPLICATES (kept literal: the CLI does not import the fit stack at start-up)
-DEFAULT_MODEL_SEEDS = 24   # aerowarp.fit.selftest.MODEL_SEEDS
+DEFAULT_MODEL_SEEDS = 8   # aerowarp.fit.selftest.MODEL_SEEDS
 DEFAULT_SIGNATURE_SEEDS = 8   # aerowarp.fit.selftest.SIGNATURE_SEEDS
 DEFAULT_OBSERVED = ("lateral_strain,broken_bond_fraction,shear_broken_bond_fraction,"   # aerowarp.fit.selftest.OBSERVED
                     "bet_surface_area_m2_per_kg")

@@ -774,9 +774,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     signatures on the next ``signature_seeds`` (default ``model_seeds``; module docstring, step 2); a candidate whose
     signature reliability is below :data:`RELIABILITY_TARGET` is measured on ``extra_signature_seeds`` more (default
     ``signature_seeds``; 0: none), :func:`extension_seeds_of`. The model's seeds set the residual's share of model
-    noise, the signatures' the candidates' directions: where the data's replicates are many, the model's own seed
-    scatter is most of the noise, and more model seeds buy the most power for the fewest runs. Returns the JSON-ready
-    report."""
+    noise, the signatures' the candidates' directions. Returns the JSON-ready report."""
     from ..effects.base import get_effect, list_effects
     from .compare import comparable, model_seeds_of, predictions, run_scenes, scenes_for_targets
     from .targets import designs_present, simulated_targets, skipped_tests

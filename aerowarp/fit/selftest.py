@@ -270,6 +270,17 @@ def correlated_noise(rng, x: np.ndarray, amplitude: float, length: float) -> np.
     return amplitude * (np.linalg.cholesky(cov) @ rng.normal(size=x.size))
 
 
+def measured(name: str, values: np.ndarray, noise: np.ndarray) -> np.ndarray:
+    """A synthetic measurement of the column ``name`` from its simulated ``values`` and a unit-scale ``noise`` draw
+    [1]: the noise times the column's largest value added, except for a bond fraction
+    (:data:`~aerowarp.lab.dataset.FRACTION_COLUMNS`), whose noise is relative to each value. An acoustic-emission count
+    scatters with what it counts and is 0 where nothing breaks; an added noise clipped to [0, 1] would instead raise
+    the fraction's mean wherever it is near 0 (in the elastic regime, by 2 standard errors in every test)."""
+    if name in FRACTION_COLUMNS:
+        return np.clip(values * (1.0 + noise), 0.0, 1.0)
+    return values + float(np.max(np.abs(values))) * noise
+
+
 REPLICATES = 10
 """Replicate specimens (structure seeds) per synthetic test."""
 OBSERVED = ("lateral_strain", "broken_bond_fraction", "shear_broken_bond_fraction", "bet_surface_area_m2_per_kg")
@@ -284,9 +295,12 @@ AS_MADE_FEATURES = {"bet_surface_area_m2_per_kg": "specific_surface_area_initial
 """Features measured on each specimen before its test (measured name -> the run summary's value on its first row):
 the BET specific surface area of the as-made aerogel (thesis Table 4, 0 % row). A structure that differs from the
 model's (other particles, pruned branches) shows here; a bond law cannot move it."""
-MODEL_SEEDS = 24
-"""Structure seeds [1] of the model in the diagnosis. Against ``REPLICATES`` specimens per test the model's seed
-scatter is most of the noise: three times the signatures' seeds cost 4 runs a seed and cut that share by three."""
+MODEL_SEEDS = 8
+"""Structure seeds [1] of the model in the diagnosis (their scatter is part of the noise). Not more: the null
+datasets' candidate t statistics lie off 0 by about the same amount (+1.4 to +1.9 for four candidates) on 8 and on
+24 model seeds, so part of what separates these data from the model is not the model's seed scatter, and with 24
+seeds, whose smaller scatter leaves that part more significant, 8 of 20 null datasets get a verdict (2 of 20 on 8;
+benchmarks/README.md, Diagnosis, Latest)."""
 SIGNATURE_SEEDS = 8
 """Structure seeds [1] of the base sensitivities and the candidates' signatures in the diagnosis (a noisy signature
 gets as many more, step 2)."""
@@ -296,7 +310,8 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
                   noise_corr: float = 0.03, points: int = 100, observed: tuple[str, ...] = OBSERVED,
                   design: tuple[dict, ...] = DESIGN) -> Path:
     """Simulate the case's data (hidden effect on, data seeds) and write ``dataset.toml`` + curve CSVs: stress
-    and each ``observed`` curve column, each with correlated noise of ``noise_rel`` of its own scale, and each
+    and each ``observed`` curve column, each with correlated noise of ``noise_rel`` of its own scale (:func:`measured`:
+    a bond fraction's, of each value), and each
     ``observed`` as-made feature (:data:`AS_MADE_FEATURES`) of the first test's specimens, one value per specimen
     with independent noise of ``noise_rel``. Each test has its own specimens (:data:`DATA_SEEDS_PER_CASE`). ``design``:
     the tests (:data:`DESIGN`, or with :data:`FLEXURE_TEST`)."""
@@ -333,10 +348,7 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
         columns = {"strain": np.interp(grid, x, e)}
         for name in ("stress_pa", *(o for o in observed if o in OBSERVABLE_COLUMNS and test["kind"] != "flexure")):
             values = np.interp(grid, x, np.asarray(record["curve"][name], float))
-            columns[name] = values + correlated_noise(rng, grid, noise_rel * float(np.max(np.abs(values))), noise_corr)
-        for name in FRACTION_COLUMNS:
-            if name in columns:
-                columns[name] = np.clip(columns[name], 0.0, 1.0)
+            columns[name] = measured(name, values, correlated_noise(rng, grid, noise_rel, noise_corr))
         csv = folder / f"{test['id']}_r{r}.csv"
         rows = zip(*columns.values())
         csv.write_text(",".join(columns) + "\n" + "".join(",".join(repr(float(v)) for v in row) + "\n" for row in rows))
