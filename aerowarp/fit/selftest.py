@@ -299,7 +299,7 @@ MODEL_SEEDS = 8
 """Structure seeds [1] of the model in the diagnosis (their scatter is part of the noise). Not more: the null
 datasets' candidate t statistics lie off 0 by about the same amount (+1.4 to +1.9 for four candidates) on 8 and on
 24 model seeds, so part of what separates these data from the model is not the model's seed scatter, and with 24
-seeds, whose smaller scatter leaves that part more significant, 8 of 20 null datasets get a verdict (2 of 20 on 8;
+seeds, whose smaller scatter leaves that part more significant, 7 of 20 null datasets get a verdict (4 of 20 on 8;
 benchmarks/README.md, Diagnosis, Latest)."""
 SIGNATURE_SEEDS = 8
 """Structure seeds [1] of the base sensitivities and the candidates' signatures in the diagnosis (a noisy signature
