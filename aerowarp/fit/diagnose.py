@@ -747,9 +747,9 @@ def noise_terms(blocks: Sequence[Block], model_per_seed: Sequence[list[np.ndarra
         elif block.data_sigma is not None:
             cov = dataclasses.replace(block, sigma=np.asarray(block.data_sigma, float)).covariance()
             rows = np.linalg.cholesky(cov + 1e-12 * np.mean(np.diag(cov)) * np.eye(block.n)).T
-            source = f"{block.test_id}.{block.quantity}: {block.noise_source}"
-            terms.append(VarianceTerm(placed({k: rows}), float(block.data_dof), source))
-            specimen_terms.append(VarianceTerm(placed({k: rows}), float(block.data_dof), f"model seed taken as one specimen like {source}"))
+            source, full = f"{block.test_id}.{block.quantity}: {block.noise_source}", placed({k: rows})
+            terms.append(VarianceTerm(full, float(block.data_dof), source))
+            specimen_terms.append(VarianceTerm(full, float(block.data_dof), f"model seed taken as one specimen like {source}"))
     for (test_id, n), deviations in replicated.items():
         source = f"{test_id} ({', '.join(blocks[k].quantity for k in deviations)}): {n} replicates"
         terms.append(VarianceTerm(placed({k: d / math.sqrt(n * (n - 1)) for k, d in deviations.items()}), float(n - 1), source))
@@ -788,7 +788,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     signature_count = model_seeds if signature_seeds is None else int(signature_seeds)
     check_levels(alpha, guard_alpha)
     check_seeds(model_seeds, signature_count)
-    signature_seeds = signature_seeds_of(scene, model_seeds, signature_count)
+    signature_seed_list = signature_seeds_of(scene, model_seeds, signature_count)
     more = extension_seeds_of(scene, model_seeds, signature_count if extra_signature_seeds is None else extra_signature_seeds,
                               signature_count)
 
@@ -811,8 +811,8 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
 
     signature_variants = [(f"base:{p}", changes, None) for p, changes in base_variants(scene, base_parameters, base_step).items()]
     signature_variants += [(f"effect:{e.name}", candidate_overrides(scene, e), e) for e in effects]
-    simulate([("base", {}, seeds, None), ("base", {}, signature_seeds, None)]
-             + [(label, changes, signature_seeds, effect) for label, changes, effect in signature_variants], "diagnose")
+    simulate([("base", {}, seeds, None), ("base", {}, signature_seed_list, None)]
+             + [(label, changes, signature_seed_list, effect) for label, changes, effect in signature_variants], "diagnose")
 
     def preds(label, seed):
         return predictions(sims, [records.get((label, k, seed), records[("base", k, seed)]) for k in range(len(sims))])
@@ -858,8 +858,8 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     residual, residual_log, terms = residuals_against(kept, base_log)
     base_columns, base_columns_log = {}, {}
     for p in base_parameters:
-        base_columns[p], base_columns_log[p], _ = change(f"base:{p}", signature_seeds, base_values[p] * base_step)
-    signatures, seeds_of = {}, {e.name: list(signature_seeds) for e in effects}
+        base_columns[p], base_columns_log[p], _ = change(f"base:{p}", signature_seed_list, base_values[p] * base_step)
+    signatures, seeds_of = {}, {e.name: list(signature_seed_list) for e in effects}
 
     def candidate(effect, label: str, per_unit: float = 1.0) -> Candidate:
         """The candidate ``effect`` with its signature ``label`` (per unit coefficient) on its own seeds."""
@@ -933,7 +933,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     report["verdict"]["text"] += loading_note(report["verdict"], report["model_inertial_number"])
     report["scene"] = scene.source
     report["model_seeds"] = seeds
-    report["signature_seeds"] = signature_seeds
+    report["signature_seeds"] = signature_seed_list
     report["signature_seeds_added"] = {"effects": noisy, "seeds": more} if noisy and more else {"effects": [], "seeds": []}
     report["already_in_scene"] = present
     report["tests"] = [{"id": t.test_id, "replicates": t.replicate_ids, "kind": t.kind, "conditions": t.conditions,
