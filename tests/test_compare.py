@@ -29,6 +29,20 @@ def test_align_curve_monotonic_and_cyclic():
     assert out[2] == pytest.approx(5 * (0.3 - 0.2) / 0.3) and out[4] == pytest.approx(8 * (0.3 - 0.2) / 0.6)
 
 
+
+def test_a_cyclic_curve_sampled_along_its_path_is_reproduced_right_after_each_reversal():
+    """A measurement sampled along the path between a turning point and the record's next row lies on the new
+    branch: the model's branch must be interpolated from the turning point on, not held at its next row."""
+    from aerowarp.fit.residuals import path_coordinate
+    from aerowarp.lab.cyclic import turning_points
+    strain = np.concatenate([np.linspace(0, 0.3, 16), np.linspace(0.3, 0.1, 11)[1:], np.linspace(0.1, 0.5, 21)[1:],
+                             np.linspace(0.5, 0.0, 26)[1:]])
+    stress = np.exp(-(np.arange(strain.size) % 7) / 3.0) + strain ** 2   # a sharp drop after every reversal
+    x = path_coordinate(strain)
+    grid = np.union1d(np.linspace(x[0], x[-1], 100), x[turning_points(strain)])   # finer than the record
+    measured_strain, measured_stress = np.interp(grid, x, strain), np.interp(grid, x, stress)
+    assert np.allclose(align_curve(strain, stress, measured_strain, cyclic=True), measured_stress, rtol=0, atol=1e-12)
+
 @pytest.mark.slow
 def test_a_scene_compared_with_its_own_simulation_has_zero_error(tmp_path):
     scene = parse_scene(SCENE, "self.toml")

@@ -101,13 +101,24 @@ def scenes_for_targets(scene: Scene, targets: Sequence[Target], overrides: Mappi
 # --- alignment ------------------------------------------------------------------------------------
 
 def _segments(strain: np.ndarray) -> np.ndarray:
-    """Branch index of every point: it changes at each strain reversal (aerowarp.lab.cyclic.turning_points)."""
+    """Branch index of every point: it changes at each strain reversal (aerowarp.lab.cyclic.turning_points).
+    A turning point belongs to the branch it ends."""
     from ..lab.cyclic import turning_points
     idx = turning_points(strain)
     seg = np.zeros(strain.size, int)
     for k, start in enumerate(idx[1:-1], start=1):
         seg[start + 1:] = k
     return seg
+
+
+def _branch_with_its_start(seg: np.ndarray, k: int) -> np.ndarray:
+    """Mask of branch ``k``'s points and of the turning point it starts from, so that the branch is interpolated
+    from the reversal on, as a measurement sampled along the path is."""
+    mask = seg == k
+    first = int(np.argmax(mask))
+    if k > 0 and first > 0:
+        mask[first - 1] = True
+    return mask
 
 
 def _interp_branch(strain: np.ndarray, values: np.ndarray, at: np.ndarray) -> np.ndarray:
@@ -126,7 +137,7 @@ def align_curve(sim_strain, sim_values, strain_at, cyclic: bool) -> np.ndarray:
     out = np.empty(at.size)
     for k in np.unique(meas_seg):
         mask = meas_seg == k
-        sim_mask = sim_seg == min(k, sim_seg.max())
+        sim_mask = _branch_with_its_start(sim_seg, min(k, sim_seg.max()))
         out[mask] = _interp_branch(e[sim_mask], v[sim_mask], at[mask])
     return out
 
