@@ -1,10 +1,12 @@
 """Are the diagnosis's tests calibrated? Its residual-segment t statistics on datasets with nothing hidden.
 
 Usage:  python benchmarks/null_calibration.py [--scene MODEL.toml] [--particles 800] [--model-seeds 24] [--signature-seeds 8]
-        [--nulls 20] [--densification] [--set section.key=VALUE ...] [--executor local] [--workers 2] [--cache DIR]
+        [--nulls 20] [--draws 1] [--first-draw 0] [--densification] [--set section.key=VALUE ...] [--executor local]
+        [--workers 2] [--cache DIR]
 
-It makes the hidden-effect benchmark's null datasets (aerowarp/fit/selftest.py: ``make_cases(0, NULLS, 0)``, the
-same data seeds as ``hidden_effects.py --per-effect 0 --null NULLS --outside 0``), diagnoses each and prints:
+It makes the hidden-effect benchmark's null datasets of each draw (aerowarp/fit/selftest.py: ``make_cases(0, NULLS, 0,
+seed=DRAW)``, the same data and model seeds as ``hidden_effects.py --per-effect 0 --null NULLS --outside 0 --seed DRAW``),
+diagnoses each and prints:
 
 - per compared quantity, the spread (standard deviation) of every residual-segment t after the base re-tune,
   against the Student t law's at the median dof, and the share beyond |t| > 3: a calibrated test has the law's
@@ -14,7 +16,9 @@ same data seeds as ``hidden_effects.py --per-effect 0 --null NULLS --outside 0``
   segments is reported too);
 - each candidate's t, its mean and spread over the null datasets: the law's are 0 and 1, and the shared model
   mean's offset shows as a mean away from 0 (more model seeds shrink it);
-- the datasets flagged (an effect named or an unexplained residual): the benchmark's false positives.
+- the datasets flagged (an effect named or an unexplained residual): the benchmark's false positives, per draw and in
+  all. A draw's null datasets share its model mean, so only several draws (``--draws``, each on its own model seeds)
+  sample the rate over model draws as well as data.
 
 With ``--cache`` pointing at a benchmark's run cache the simulations are already there.
 """
@@ -42,7 +46,9 @@ def main() -> int:
     parser.add_argument("--model-seeds", type=int, default=selftest.MODEL_SEEDS, help="model structure seeds")
     parser.add_argument("--signature-seeds", type=int, default=selftest.SIGNATURE_SEEDS,
                         help="structure seeds of the signatures and base sensitivities")
-    parser.add_argument("--nulls", type=int, default=20, help="null datasets")
+    parser.add_argument("--nulls", type=int, default=20, help="null datasets per draw")
+    parser.add_argument("--draws", type=int, default=1, help="draws, each with its own model seeds and specimens")
+    parser.add_argument("--first-draw", type=int, default=0, help="the first draw's seed (as hidden_effects.py --seed)")
     parser.add_argument("--densification", action="store_true", help="the design also compresses to 77 %% (as the benchmark's)")
     parser.add_argument("--set", action="append", metavar="section.key=VALUE",
                         help="override a value of the model scene, e.g. --set structure.seed=101 (other model seeds)")
@@ -58,44 +64,52 @@ def main() -> int:
     design = selftest.DESIGN + ((selftest.DENSIFICATION_TEST,) if args.densification else ())
     t_by_quantity: dict[str, list[float]] = {}
     t_by_segment: dict[tuple, list[float]] = {}
-    t_by_candidate: dict[str, list[float]] = {}
+    t_by_candidate: dict[str, dict[int, list[float]]] = {}
     dofs, flagged = [], []
+    draws = range(args.first_draw, args.first_draw + args.draws)
     with tempfile.TemporaryDirectory(prefix="aerowarp-null-") as tmp:
         cache = RunCache(args.cache or Path(tmp) / "cache")
         with Executor(backend=args.executor, workers=args.workers, cache=cache, progress=True) as executor:
-            for case in selftest.make_cases(0, args.nulls, 0):
-                targets = load_targets(selftest.write_dataset(Path(tmp) / f"null_{case.index:02d}", case, scene, executor,
-                                                              design=design))
-                report = diagnose(scene, targets, candidates=candidates, executor=executor, model_seeds=args.model_seeds,
+            for draw, case in ((draw, case) for draw in draws for case in selftest.make_cases(0, args.nulls, 0, seed=draw)):
+                model = selftest.draw_model_scene(scene, draw)
+                targets = load_targets(selftest.write_dataset(Path(tmp) / f"draw_{draw}_null_{case.index:02d}", case, model,
+                                                              executor, design=design))
+                report = diagnose(model, targets, candidates=candidates, executor=executor, model_seeds=args.model_seeds,
                                   signature_seeds=args.signature_seeds)
                 for row in report["residual_segments_after_base_retune"]:
                     t_by_quantity.setdefault(row["quantity"], []).append(row["t"])
                     t_by_segment.setdefault((row["test"], row["quantity"], row["regime"], row["shape"]), []).append(row["t"])
                     dofs.append(row["dof"])
                 for row in report["candidates"]:
-                    t_by_candidate.setdefault(row["effect"], []).append(row["t"])
+                    t_by_candidate.setdefault(row["effect"], {}).setdefault(draw, []).append(row["t"])
                 if report["verdict"]["kind"] != "none":
-                    flagged.append((case.index, report["verdict"]["text"][:100]))
+                    flagged.append((draw, case.index, report["verdict"]["text"][:100]))
 
     dof = float(np.median(dofs))
     law = float(np.sqrt(dof / (dof - 2.0))) if dof > 2 else float("inf")
     print(f"\n{scene.structure.particles} particles, {args.model_seeds} model seeds, {args.signature_seeds} signature seeds, "
-          f"{args.nulls} null datasets; "
+          f"{args.nulls} null datasets in each of {args.draws} draws; "
           f"residual-segment t after the base re-tune (Student t law at the median dof {dof:.1f}: spread {law:.2f}, "
           f"share beyond |t| > 3 {2 * stats.t(dof).sf(3.0):.3f})")
     for quantity, ts in t_by_quantity.items():
         ts = np.asarray(ts)
         print(f"  {quantity:24s} {ts.size:5d} segments  spread {ts.std():.2f}  |t| > 3: {np.mean(np.abs(ts) > 3):.3f}  "
               f"max |t| {np.abs(ts).max():.1f}")
-    means = sorted(((float(np.mean(v)), key) for key, v in t_by_segment.items() if len(v) == args.nulls), key=lambda r: -abs(r[0]))
+    total = args.nulls * args.draws
+    means = sorted(((float(np.mean(v)), key) for key, v in t_by_segment.items() if len(v) == total), key=lambda r: -abs(r[0]))
     print(f"segment t averaged over the null datasets (the shared model mean's offset): spread {np.std([m for m, _ in means]):.2f} "
           f"over {len(means)} segments present in all; furthest from 0:")
     for mean, key in means[:5]:
         print(f"  {mean:+.2f}  {' '.join(key)}")
-    print("candidates' t (one-sided towards the effect; mean and spread over the null datasets; law: 0 and 1):")
-    for name, ts in sorted(t_by_candidate.items(), key=lambda item: -abs(np.mean(item[1]))):
-        print(f"  {name:26s} mean {np.mean(ts):+.2f}  spread {np.std(ts):.2f}  max {np.max(ts):+.1f}")
-    print(f"flagged: {len(flagged)}/{args.nulls}" + "".join(f"\n  null {index}: {text}" for index, text in flagged))
+    print("candidates' t (one-sided towards the effect; mean and spread over the null datasets, and each draw's mean; "
+          "law: 0 and 1):")
+    for name, by_draw in sorted(t_by_candidate.items(), key=lambda item: -abs(np.mean([*item[1].values()]))):
+        ts = np.concatenate(list(by_draw.values()))
+        print(f"  {name:26s} mean {np.mean(ts):+.2f}  spread {np.std(ts):.2f}  max {np.max(ts):+.1f}  draws' means "
+              + " ".join(f"{np.mean(v):+.1f}" for v in by_draw.values()))
+    counts = [sum(d == draw for d, _, _ in flagged) for draw in draws]
+    print(f"flagged: {len(flagged)}/{total} (per draw: {', '.join(map(str, counts))})"
+          + "".join(f"\n  draw {draw} null {index}: {text}" for draw, index, text in flagged))
     return 0
 
 

@@ -116,6 +116,26 @@ def test_the_seeds_a_noisy_signature_is_measured_again_on_are_new_to_the_diagnos
         extension_seeds_of(scene, 8, -1)
 
 
+def test_each_draw_has_its_own_model_seeds_and_specimens_and_draw_0_is_the_scenes():
+    """A draw's null datasets share its model mean, so pooled draws are independent model draws only if each draw's
+    model, signature, extension, reference and data seeds are its own."""
+    scene = model_scene()
+    assert selftest.draw_model_scene(scene, 0).structure.seed == scene.structure.seed
+
+    def seeds_of(draw: int) -> set[int]:
+        model = selftest.draw_model_scene(scene, draw)
+        count = selftest.MODEL_SEEDS
+        shared = [*model_seeds_of(model, count), *signature_seeds_of(model, count), *extension_seeds_of(model, count, 3 * 16)]
+        data = [case.data_seed + j for case in make_cases(1, 2, 1, seed=draw) for j in range(selftest.DATA_SEEDS_PER_CASE)]
+        reference = selftest.REFERENCE_DATA_SEED + selftest.SEEDS_PER_DRAW * draw
+        everything = [*shared, *range(reference, reference + selftest.DATA_SEEDS_PER_CASE), *data]
+        assert len(everything) == len(set(everything)) and max(shared) < reference
+        assert all(selftest.SEEDS_PER_DRAW * draw <= s < selftest.SEEDS_PER_DRAW * (draw + 1) for s in everything)
+        return set(everything)
+
+    assert not seeds_of(0) & seeds_of(1) and not seeds_of(1) & seeds_of(7)
+
+
 def test_each_test_of_a_synthetic_case_has_its_own_specimens(tmp_path, monkeypatch):
     """Every test's replicates are other structures than every other test's, the reference's and every case's."""
     from aerowarp.fit import compare as compare_module

@@ -23,8 +23,8 @@ def register(subparsers) -> None:
     parser.add_argument("--null", type=int, default=2, help="null cases (default 2)")
     parser.add_argument("--outside", type=int, default=1, help="outside-library cases (default 1)")
     parser.add_argument("--seed", type=int, default=0,
-                        help="seed of the case draw: the hidden strengths and the specimens' structure seeds "
-                             "(another seed: data sets disjoint from the default draw's)")
+                        help="seed of the case draw: the hidden strengths, the specimens' structure seeds and the "
+                             "model's (another seed: data sets and model seeds disjoint from the default draw's)")
     parser.add_argument("--effects", default=None, metavar="NAME,NAME", help="only these hidden effects")
     parser.add_argument("--replicates", type=int, default=DEFAULT_REPLICATES,
                         help=f"replicate specimens per synthetic test (default {DEFAULT_REPLICATES})")

@@ -168,15 +168,23 @@ A laboratory cuts a new specimen for every test (a compression to failure cannot
 replicates are other structures than the next test's: the data's scatter is independent from test to test, as the
 diagnosis's noise terms take it (:func:`aerowarp.fit.diagnose.noise_terms`)."""
 REFERENCE_DATA_SEED = DATA_SEED_BASE - DATA_SEEDS_PER_CASE
-"""First structure seed [1] of the reference null dataset (:func:`outside_signature`): below every case's, above the
-model's, its signatures' and their extensions'."""
-DATA_SEEDS_PER_DRAW = 100_000
-"""Data structure seeds [1] a draw (``seed``) spans: draws with different seeds share no specimen."""
+"""First structure seed [1] of draw 0's reference null dataset (:func:`outside_signature`): below every case's, above
+the model's, its signatures' and their extensions'."""
+SEEDS_PER_DRAW = 100_000
+"""Structure seeds [1] a draw (``seed``) spans: the model's, its signatures', the reference dataset's and the data's all
+move on by this much from one draw to the next (:func:`draw_model_scene`, :func:`make_cases`), so draws with different
+seeds share no specimen and no model seed. A draw's null datasets are all compared with its one model mean, so pooled
+false positives count independent model draws only across draws."""
+
+
+def draw_model_scene(scene, seed: int = 0):
+    """The model scene of draw ``seed``: its structure seed moved on by ``SEEDS_PER_DRAW seed`` (draw 0: the scene's)."""
+    return scene.with_overrides({"structure.seed": int(scene.structure.seed) + SEEDS_PER_DRAW * int(seed)})
 
 
 def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: int = 0, effects=None) -> list[Case]:
     """Cases covering every library effect ``n_per_effect`` times, ``n_null`` null cases and ``outside`` outside-library
-    ones. Case k's specimens have the structure seeds from DATA_SEED_BASE + DATA_SEEDS_PER_DRAW seed +
+    ones. Case k's specimens have the structure seeds from DATA_SEED_BASE + SEEDS_PER_DRAW seed +
     DATA_SEEDS_PER_CASE k on, so two designs with the same ``seed`` share the specimens (and the noise) of their equal
     case indices and test places, and a different ``seed`` draws new ones (e.g. more null data sets, disjoint from a main run's)."""
     rng = np.random.default_rng(seed)
@@ -197,7 +205,7 @@ def make_cases(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed: i
             strength = float(np.clip(strength, lo, hi if hi < math.inf else 1e300))
             if name == "prune_dead_ends":
                 strength = min(strength, 0.6)   # keep most of a small, nearly loop-free specimen
-        cases.append(Case(k, name, strength, data_seed=DATA_SEED_BASE + DATA_SEEDS_PER_DRAW * seed + DATA_SEEDS_PER_CASE * k))
+        cases.append(Case(k, name, strength, data_seed=DATA_SEED_BASE + SEEDS_PER_DRAW * seed + DATA_SEEDS_PER_CASE * k))
     return cases
 
 
@@ -508,21 +516,21 @@ def run_case(case: Case, scene, executor, folder: Path, add: bool = True, model_
 
 def outside_signature(scene, executor, folder: Path, hidden: dict, observed: tuple[str, ...] = OBSERVED,
                       model_seeds: int = MODEL_SEEDS, signature_seeds: int = SIGNATURE_SEEDS, replicates: int = REPLICATES,
-                      design: tuple[dict, ...] = DESIGN) -> list[dict]:
+                      design: tuple[dict, ...] = DESIGN, seed: int = 0) -> list[dict]:
     """Where an outside mechanism (the scene changes ``hidden``, :func:`hidden_overrides`) makes the model fail, as the
     diagnosis would test it: per regime, the most significant (test, quantity, shape) segment of its noise-free
     signature ({regime, test, quantity, shape, t, p_corrected}), most significant first.
 
     The signature is the mean over the diagnosis's ``signature_seeds`` signature seeds of the change of g (the log
     statistic), the base re-tune projected out, each segment shape t-tested with this design's noise: the
-    ``replicates`` specimens of a reference null dataset and the model seeds' own scatter
+    ``replicates`` specimens of draw ``seed``'s reference null dataset and the model seeds' own scatter
     (:func:`aerowarp.fit.diagnose.noise_terms`). Measured so, a shift that the specimens' correlated scatter
     makes ambiguous weighs less than in a sum of squares over the data's own 2 % noise."""
     from .compare import load_targets, predictions, run_scenes, scenes_for_targets
     from .diagnose import NoiseEstimate, base_variants, noise_terms, orthonormal_basis, residual_segments, signature_seeds_of
     from .log_scale import log_block, log_floor, log_transform
     from .residuals import Whitener
-    case = Case(-1, None, 0.0, data_seed=REFERENCE_DATA_SEED)
+    case = Case(-1, None, 0.0, data_seed=REFERENCE_DATA_SEED + SEEDS_PER_DRAW * int(seed))
     targets = load_targets(write_dataset(folder / "outside_reference", case, scene, executor, replicates=replicates,
                                          observed=observed, design=design))
     sims = [t for t in targets if t.blocks]
@@ -647,13 +655,14 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
                  replicates: int = REPLICATES,
                  observed: tuple[str, ...] = OBSERVED, extra_signature_seeds: int | None = None, flexure: bool = False,
                  densification: bool = False, add: bool = True, paired: bool = False) -> dict:
-    """The whole self-test; returns {"cases": [...], "summary": {...}, "seconds": ...}. ``flexure``: the design also
+    """The whole self-test of draw ``seed`` (its cases, :func:`make_cases`, and its model seeds, :func:`draw_model_scene`);
+    returns {"cases": [...], "summary": {...}, "seconds": ...}. ``flexure``: the design also
     bends a beam (:data:`FLEXURE_TEST`); ``densification``: it also compresses to 77 % (:data:`DENSIFICATION_TEST`);
     ``add``: add the named effect (False: the verdicts only, no error drops); ``paired``: diagnose each library
     effect case's specimens without the effect too (:func:`run_case`)."""
     design = DESIGN + ((FLEXURE_TEST,) if flexure else ()) + ((DENSIFICATION_TEST,) if densification else ())
     with outside_registered():
-        scene = model_scene(scene_raw)
+        scene = draw_model_scene(model_scene(scene_raw), seed)
         cases = make_cases(n_per_effect, n_null, outside, seed, effects)
         started = time.perf_counter()
         with tempfile.TemporaryDirectory(prefix="aerowarp-selftest-") as tmp:
@@ -670,7 +679,7 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
                         r = results[-1]
                         print(f"case {r['case']}: hidden {r['hidden']}, {r['verdict_text']}, drop {r.get('error_drop')}", file=sys.stderr, flush=True)
                 signatures = {case.index: outside_signature(scene, executor, base, hidden_overrides(scene, case.effect, case.strength),
-                                                            observed, model_seeds, signature_seeds, replicates, design)
+                                                            observed, model_seeds, signature_seeds, replicates, design, seed)
                               for case in cases if case.effect in OUTSIDE_MECHANISMS}
     summary = summarize(results, signatures)
     by_case = {r["case"]: r for r in results}
