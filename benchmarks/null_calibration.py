@@ -11,11 +11,12 @@ diagnoses each and prints:
 - per compared quantity, the spread (standard deviation) of every residual-segment t after the base re-tune,
   against the Student t law's at the median dof, and the share beyond |t| > 3: a calibrated test has the law's
   spread; a wider one means the measured noise (replicates, model seeds) is estimated low;
-- the segments whose t, averaged over the null datasets, lies furthest from 0: every null dataset is compared
-  with the *same* model mean, so a chance offset of that mean shows in all of them alike (its spread over the
-  segments is reported too);
-- each candidate's t, its mean and spread over the null datasets: the law's are 0 and 1, and the shared model
-  mean's offset shows as a mean away from 0 (more model seeds shrink it);
+- the segments whose t, averaged over the null datasets, lies furthest from 0: every null dataset of a draw is
+  compared with the *same* model mean, so a chance offset of that mean shows in all of them alike (its spread over
+  the segments is reported too);
+- each candidate's t, its mean and spread over the null datasets, and its mean in each draw: the law's are 0 and 1;
+  a draw's model-mean offset shows as that draw's mean away from 0 (more model seeds shrink it), and an offset the
+  same in every draw is systematic;
 - the datasets flagged (an effect named or an unexplained residual): the benchmark's false positives, per draw and in
   all. A draw's null datasets share its model mean, so only several draws (``--draws``, each on its own model seeds)
   sample the rate over model draws as well as data.
