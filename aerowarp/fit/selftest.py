@@ -304,11 +304,10 @@ AS_MADE_FEATURES = {"bet_surface_area_m2_per_kg": "specific_surface_area_initial
 the BET specific surface area of the as-made aerogel (thesis Table 4, 0 % row). A structure that differs from the
 model's (other particles, pruned branches) shows here; a bond law cannot move it."""
 MODEL_SEEDS = 8
-"""Structure seeds [1] of the model in the diagnosis (their scatter is part of the noise). Not more: the null
-datasets' candidate t statistics lie off 0 by about the same amount (+1.4 to +1.9 for four candidates) on 8 and on
-24 model seeds, so part of what separates these data from the model is not the model's seed scatter, and with 24
-seeds, whose smaller scatter leaves that part more significant, 7 of 20 null datasets get a verdict (4 of 20 on 8;
-benchmarks/README.md, Diagnosis, Latest)."""
+"""Structure seeds [1] of the model in the diagnosis (their scatter is part of the noise). On draw 0, 24 seeds gave
+7 of 20 null datasets a verdict against 4 of 20 on 8; the candidates' offsets behind both change from one draw to the
+next (a draw's own model mean), so whether more seeds help over many draws is not yet measured
+(benchmarks/README.md, Diagnosis)."""
 SIGNATURE_SEEDS = 8
 """Structure seeds [1] of the base sensitivities and the candidates' signatures in the diagnosis (a noisy signature
 gets as many more, step 2)."""
