@@ -17,6 +17,10 @@ diagnoses each and prints:
 - each candidate's t, its mean and spread over the null datasets, and its mean in each draw: the law's are 0 and 1;
   a draw's model-mean offset shows as that draw's mean away from 0 (more model seeds shrink it), and an offset the
   same in every draw is systematic;
+- with several draws, each candidate's variance of t between draws (from the draws' means, less their within-draw
+  part) against the share f of its noise that the model's seeds make (``model_noise_share`` in the report): a
+  calibrated model term gives f, or up to (K - 1) / (K - 3) times f for the Student law of K seeds' estimate; a larger
+  one means the model mean's chance offset is counted short;
 - the datasets flagged (an effect named or an unexplained residual): the benchmark's false positives, per draw and in
   all. A draw's null datasets share its model mean, so only several draws (``--draws``, each on its own model seeds)
   sample the rate over model draws as well as data.
@@ -66,6 +70,7 @@ def main() -> int:
     t_by_quantity: dict[str, list[float]] = {}
     t_by_segment: dict[tuple, list[float]] = {}
     t_by_candidate: dict[str, dict[int, list[float]]] = {}
+    model_share_by_candidate: dict[str, list[float]] = {}
     dofs, flagged = [], []
     draws = range(args.first_draw, args.first_draw + args.draws)
     with tempfile.TemporaryDirectory(prefix="aerowarp-null-") as tmp:
@@ -83,6 +88,7 @@ def main() -> int:
                     dofs.append(row["dof"])
                 for row in report["candidates"]:
                     t_by_candidate.setdefault(row["effect"], {}).setdefault(draw, []).append(row["t"])
+                    model_share_by_candidate.setdefault(row["effect"], []).append(row["model_noise_share"])
                 if report["verdict"]["kind"] != "none":
                     flagged.append((draw, case.index, report["verdict"]["text"][:100]))
 
@@ -108,6 +114,16 @@ def main() -> int:
         ts = np.concatenate(list(by_draw.values()))
         print(f"  {name:26s} mean {np.mean(ts):+.2f}  spread {np.std(ts):.2f}  max {np.max(ts):+.1f}  draws' means "
               + " ".join(f"{np.mean(v):+.1f}" for v in by_draw.values()))
+    if args.draws >= 2 and args.nulls >= 2:
+        inflation = (args.model_seeds - 1) / (args.model_seeds - 3) if args.model_seeds > 3 else float("inf")
+        print(f"the draws' model-mean offsets: the variance of a candidate's t between draws (the draws' means' variance less "
+              f"their within-draw part), against the model seeds' share f of its noise (calibrated: between f and "
+              f"f x {inflation:.2f}, the Student law of {args.model_seeds} seeds):")
+        for name, by_draw in t_by_candidate.items():
+            means = [np.mean(v) for v in by_draw.values()]
+            within = np.mean([np.var(v, ddof=1) for v in by_draw.values()])
+            between = float(np.var(means, ddof=1) - within / args.nulls)
+            print(f"  {name:26s} between {between:+.2f}  f {np.mean(model_share_by_candidate[name]):.2f}")
     counts = [sum(d == draw for d, _, _ in flagged) for draw in draws]
     print(f"flagged: {len(flagged)}/{total} (per draw: {', '.join(map(str, counts))})"
           + "".join(f"\n  draw {draw} null {index}: {text}" for draw, index, text in flagged))

@@ -73,6 +73,28 @@ def test_the_replicate_noise_of_one_tests_quantities_is_one_term_with_their_cova
     assert np.mean(estimates) == pytest.approx(np.var(statistics), rel=0.15)
 
 
+def test_the_model_seeds_share_of_a_statistics_noise_is_their_variance_over_the_whole():
+    """5 replicate specimens against a model of 4 seeds, all with one scatter: the model mean carries 1/4 of a
+    specimen's variance and the data mean 1/5, so the model seeds make 5/9 of any statistic's noise, on average over
+    the estimates; a chance offset of that share is common to every dataset compared with that model."""
+    rng = np.random.default_rng(12)
+    u = np.concatenate([np.ones(X.size), np.zeros(X.size)]) / X.size
+    shares = []
+    for _ in range(300):
+        specimens = np.vstack([noise(rng) for _ in range(5)])
+        seeds = [[noise(rng), 0 * X] for _ in range(4)]
+        test_blocks = [Block("a", "stress_pa", "curve", X, X, np.ones_like(X), np.ones_like(X), 0.05, LABELS, 1.0,
+                             replicate_deviations=specimens - specimens.mean(axis=0)),
+                       Block("b", "stress_pa", "curve", X, X, np.ones_like(X), np.ones_like(X), 0.05, LABELS, 1.0,
+                             replicate_deviations=np.zeros((5, X.size)))]
+        noise_estimate = NoiseEstimate(lambda blocks_of: np.concatenate(blocks_of), test_blocks, noise_terms(test_blocks, seeds))
+        parts = noise_estimate.parts(u)
+        assert noise_estimate.model_share(u) == pytest.approx(parts[-1] / parts.sum())
+        shares.append(noise_estimate.model_share(u))
+    assert np.mean(shares) == pytest.approx(5 / 9, abs=0.04)
+    assert NoiseEstimate(lambda blocks_of: np.concatenate(blocks_of), test_blocks, None).model_share(u) == 0.0
+
+
 def test_projection_removes_what_base_parameters_absorb():
     basis = orthonormal_basis(np.column_stack([X, X ** 2]))
     assert np.allclose(project_out(basis, 2 * X - 3 * X ** 2), 0.0, atol=1e-12)
