@@ -297,7 +297,7 @@ class NoiseEstimate:
         self.dofs = np.array([term.dof for term in self.terms], float)
 
     def parts(self, u: np.ndarray) -> np.ndarray:
-        """Each term's share of Var(u . z): |R_t u|^2, in the terms' order."""
+        """Each term's part |R_t u|^2 of Var(u . z), in the terms' order."""
         return np.array([float(np.sum((rows @ u) ** 2)) for rows in self.rows])
 
     def variance(self, u: np.ndarray) -> tuple[float, float]:
@@ -307,10 +307,10 @@ class NoiseEstimate:
         return satterthwaite(self.parts(u), self.dofs)
 
     def model_share(self, u: np.ndarray) -> float:
-        """The fraction [1] of Var(u . z) that the model's own structure seeds make (:func:`noise_terms`' model
-        terms): a chance offset of the model mean that every dataset compared with this model shares."""
+        """The fraction [1] of Var(u . z) that the model's own structure seeds make (the terms ``of_model``): a chance
+        offset of the model mean that every dataset compared with this model shares."""
         parts = self.parts(u)
-        model = sum(part for part, term in zip(parts, self.terms) if term.source.startswith(MODEL_NOISE_SOURCE))
+        model = sum(part for part, term in zip(parts, self.terms) if term.of_model)
         return float(model / parts.sum()) if self.terms and parts.sum() > 0 else 0.0
 
     def correlation(self, directions: Sequence[np.ndarray]) -> np.ndarray:
@@ -726,9 +726,6 @@ def coefficient_bounds(effect) -> tuple[float, float]:
 DEFAULT_MODEL_SEEDS = 4
 """Structure realisations of the model [1]: their scatter is measured, not assumed (>= 2 to estimate it)."""
 
-MODEL_NOISE_SOURCE = "model"
-"""How the source of every noise term of the model's own seeds begins (:func:`noise_terms`, :meth:`NoiseEstimate.model_share`)."""
-
 
 def noise_terms(blocks: Sequence[Block], model_per_seed: Sequence[list[np.ndarray]] | None) -> list[VarianceTerm]:
     """The independent noise sources of (measured mean - model mean), as stacked raw-unit rows:
@@ -764,15 +761,15 @@ def noise_terms(blocks: Sequence[Block], model_per_seed: Sequence[list[np.ndarra
             rows = np.linalg.cholesky(cov + 1e-12 * np.mean(np.diag(cov)) * np.eye(block.n)).T
             source, full = f"{block.test_id}.{block.quantity}: {block.noise_source}", placed({k: rows})
             terms.append(VarianceTerm(full, float(block.data_dof), source))
-            specimen_terms.append(VarianceTerm(full, float(block.data_dof), f"{MODEL_NOISE_SOURCE} seed taken as one specimen like {source}"))
+            specimen_terms.append(VarianceTerm(full, float(block.data_dof), f"model seed taken as one specimen like {source}", True))
     for (test_id, n), deviations in replicated.items():
         source = f"{test_id} ({', '.join(blocks[k].quantity for k in deviations)}): {n} replicates"
         terms.append(VarianceTerm(placed({k: d / math.sqrt(n * (n - 1)) for k, d in deviations.items()}), float(n - 1), source))
         specimen_terms.append(VarianceTerm(placed({k: d / math.sqrt(n - 1) for k, d in deviations.items()}), float(n - 1),
-                                           f"{MODEL_NOISE_SOURCE} seed taken as one specimen like {source}"))
+                                           f"model seed taken as one specimen like {source}", True))
     if model_per_seed is not None and len(model_per_seed) >= 2:
         stacked = np.vstack([stack_blocks(p) for p in model_per_seed])
-        terms.append(mean_deviation_term(stacked - stacked.mean(axis=0), f"{MODEL_NOISE_SOURCE}: {len(model_per_seed)} structure seeds"))
+        terms.append(mean_deviation_term(stacked - stacked.mean(axis=0), f"model: {len(model_per_seed)} structure seeds", of_model=True))
     else:
         terms += specimen_terms
     return terms

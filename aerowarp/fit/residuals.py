@@ -165,21 +165,24 @@ class VarianceTerm:
 
     ``rows``: (m, N) stacked raw-unit rows (e.g. replicate deviations scaled by 1/sqrt(n (n - 1)), so that
     R^T R is the covariance of the mean of n specimens); ``dof``: the degrees of freedom [1] of the estimate
-    (math.inf for a stated, known covariance); ``source``: what it is, in words.
+    (math.inf for a stated, known covariance); ``source``: what it is, in words; ``of_model``: the model's own
+    structure seeds make it (a chance offset of the model mean, shared by every dataset compared with that model).
     """
 
     rows: np.ndarray
     dof: float
     source: str = ""
+    of_model: bool = False
 
 
-def mean_deviation_term(deviations: np.ndarray, source: str) -> VarianceTerm | None:
-    """The term of the mean of n specimens from their deviations D (n, N) from that mean: Cov = D^T D / (n (n - 1)), n - 1 dof."""
+def mean_deviation_term(deviations: np.ndarray, source: str, of_model: bool = False) -> VarianceTerm | None:
+    """The term of the mean of n specimens from their deviations D (n, N) from that mean: Cov = D^T D / (n (n - 1)), n - 1 dof
+    (``of_model``: as :class:`VarianceTerm`)."""
     dev = np.asarray(deviations, float)
     n = dev.shape[0]
     if n < 2:
         return None
-    return VarianceTerm(dev / math.sqrt(n * (n - 1)), float(n - 1), source)
+    return VarianceTerm(dev / math.sqrt(n * (n - 1)), float(n - 1), source, of_model)
 
 
 def satterthwaite(parts: np.ndarray, dofs: np.ndarray) -> tuple[float, float]:
