@@ -30,21 +30,38 @@ def log_floor(block: Block) -> float:
     return LOG_FLOOR_FRACTION * block.scale if block.scale > 0 else 1.0
 
 
+def per_regime_median(values: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """``values`` with each point's replaced by the median over the points of its regime label (same shape)."""
+    values, out = np.asarray(values, float), np.empty(np.shape(values))
+    for label in np.unique(labels):
+        at = np.asarray(labels) == label
+        out[at] = np.median(values[at])
+    return out
+
+
 def log_block(block: Block) -> Block:
     """The block in log units for the statistics (:func:`log_transform`, floor :func:`log_floor`): the measured value is
     the mean of the replicates' g (a geometric mean), their deviations are taken in g, and the working sigma and a
     stated ``data_sigma`` map through dg/dv = 1 / sqrt(v^2 + 4 s0^2) (relative errors [1]); ``scale`` becomes 1.
     The specimen scatter of the 300-particle CI model is multiplicative (one seed 2-4x stiffer than another),
-    which g turns roughly additive and symmetric."""
+    which g turns roughly additive and symmetric.
+
+    Where the sigma comes from the replicates, the working sigma in g is its median over each regime
+    (:func:`per_regime_median`): a few numbers per block, which the test directions hardly adapt to the replicates'
+    noise they are then tested against. Point by point, they would (weights up where the replicates scatter less by
+    chance, and the variance measured along that direction low): 7 % more spread of the segment t than the Student
+    law's and 1.6 times its share beyond |t| > 5 on Gaussian replicates (benchmarks/segment_calibration.py)."""
     floor = log_floor(block)
     slope = 1.0 / np.sqrt(np.asarray(block.measured, float) ** 2 + 4.0 * floor ** 2)
+    sigma = np.asarray(block.sigma, float) * slope
     if block.replicate_deviations is not None:
         specimens = log_transform(block.measured + np.asarray(block.replicate_deviations, float), floor)
         measured = specimens.mean(axis=0)
         deviations = specimens - measured
+        sigma = per_regime_median(sigma, block.labels)
     else:
         measured, deviations = log_transform(block.measured, floor), None
-    return dataclasses.replace(block, measured=measured, sigma=np.asarray(block.sigma, float) * slope, scale=1.0,
+    return dataclasses.replace(block, measured=measured, sigma=sigma, scale=1.0,
                                replicate_deviations=deviations,
                                data_sigma=None if block.data_sigma is None else np.asarray(block.data_sigma, float) * slope,
                                noise_source=f"{block.noise_source}; statistics on asinh(v / {2.0 * floor:.3g})")
