@@ -9,15 +9,16 @@ benchmark's data). It loads them as a dataset (``aerowarp.fit.compare.load_targe
 log scale and working covariance), and t-tests every residual segment of the mean against the noise-free curve
 (``aerowarp.fit.diagnose.residual_segments``, the variance from the replicates, n - 1 dof). Two working covariances:
 
-- *own*: as the diagnosis has it, the working sigma (its median over each regime, in the statistics' log units:
-  ``aerowarp.fit.log_scale.log_block``), correlation length and level-shift share estimated from the same replicates
-  the test is run on;
+- *own*: as the diagnosis has it, the working sigma (a log-linear trend in each regime, in the statistics' log
+  units: ``aerowarp.fit.log_scale.log_block``), correlation length and level-shift share estimated from the same
+  replicates the test is run on;
 - *cross-fitted*: the same estimates from an independent set of replicates, so that the test direction does not
   depend on the noise it is tested against.
 
 It prints each one's spread of t and its shares beyond |t| > 3 and 5 against the Student law's. A calibrated test has
 the law's; an *own* excess is what choosing the directions with the replicates they are tested against costs (with
-the working sigma point by point, as before session 31: 7 % more spread, 1.6 times the share beyond |t| > 5).
+the working sigma point by point, as before session 31: 7 % more spread, 1.6 times the share beyond |t| > 5; with the
+trend, 2 %).
 """
 
 import argparse

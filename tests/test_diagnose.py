@@ -95,11 +95,12 @@ def test_the_model_seeds_share_of_a_statistics_noise_is_their_variance_over_the_
     assert NoiseEstimate(lambda blocks_of: np.concatenate(blocks_of), test_blocks, None).model_share(u) == 0.0
 
 
-def test_segment_t_on_gaussian_replicates_keeps_the_student_spread_with_a_working_sigma_per_regime(monkeypatch, tmp_path):
+def test_segment_t_on_gaussian_replicates_keeps_the_student_spread_with_a_working_sigma_trend_per_regime(monkeypatch, tmp_path):
     """150 datasets of 10 Gaussian cyclic replicates (benchmarks/segment_calibration.py), each segment t-tested against
     the noise-free curve with the working covariance estimated from the same replicates: the spread of t is the
-    Student law's (9 dof) to 5 %. With the working sigma point by point (the replicates' smoothed profile) it is 8 %
-    wider here: the directions follow the chance dips of the very scatter they are tested against."""
+    Student law's (9 dof) to 5 % with the working sigma a log-linear trend per regime. With it point by point (the
+    replicates' smoothed profile) it is 8 % wider here: the directions follow the chance dips of the very scatter
+    they are tested against."""
     from scipy import stats
     from aerowarp.fit import log_scale
     from aerowarp.fit.compare import load_targets
@@ -115,7 +116,7 @@ def test_segment_t_on_gaussian_replicates_keeps_the_student_spread_with_a_workin
         return float(np.sqrt(np.mean(np.square(ts))) / stats.t(9).std())
 
     assert spread(tmp_path / "per_regime") == pytest.approx(1.0, abs=0.05)
-    monkeypatch.setattr(log_scale, "per_regime_median", lambda values, labels: np.asarray(values, float))
+    monkeypatch.setattr(log_scale, "per_regime_log_linear", lambda values, labels: np.asarray(values, float))
     assert spread(tmp_path / "point_by_point") > 1.06
 
 
@@ -419,11 +420,11 @@ def test_strong_hidden_signature_is_named_with_measured_noise():
 
 def test_log_block_makes_multiplicative_scatter_additive_and_keeps_raw_error_tables(monkeypatch):
     """Specimens s_i = m * exp(e_i) (a seed 2-4x stiffer than another): in g = asinh(v / 2 s0) their deviations are
-    e_i - mean(e) wherever m >> s0, the block's mean is the geometric mean, and sigma maps to sigma / m, then to its
-    median over each regime (shown at a floor of 2 % of the scale, where the curve spans 1.5 decades above it)."""
+    e_i - mean(e) wherever m >> s0, the block's mean is the geometric mean, and sigma maps to sigma / m, then to a
+    log-linear trend in each regime (shown at a floor of 2 % of the scale, where the curve spans 1.5 decades above it)."""
     from aerowarp.fit import log_scale
     from aerowarp.fit.diagnose import RawView
-    from aerowarp.fit.log_scale import log_block, log_floor, log_transform, per_regime_median
+    from aerowarp.fit.log_scale import log_block, log_floor, log_transform, per_regime_log_linear
     monkeypatch.setattr(log_scale, "LOG_FLOOR_FRACTION", 0.02)
     rng = np.random.default_rng(9)
     m = 1e5 * (1 + 20 * X)                       # Pa, max 1.7e6: s0 = 2 % of it
@@ -440,8 +441,9 @@ def test_log_block_makes_multiplicative_scatter_additive_and_keeps_raw_error_tab
     assert far.sum() > 60
     assert np.allclose(logged.replicate_deviations[:, far], (e - e.mean()) * np.ones(far.sum()), atol=0.015)
     assert np.allclose(logged.measured[far], np.log(m[far] / floor) + e.mean(), atol=0.015)
-    assert np.allclose(logged.sigma, per_regime_median(0.1 * mean / np.sqrt(mean ** 2 + 4 * floor ** 2), LABELS))
-    assert len(np.unique(logged.sigma)) == len(np.unique(LABELS))   # one working sigma per regime
+    assert np.allclose(logged.sigma, per_regime_log_linear(0.1 * mean / np.sqrt(mean ** 2 + 4 * floor ** 2), LABELS))
+    for label in np.unique(LABELS):   # ln sigma a straight line along each regime
+        assert np.allclose(np.diff(np.log(logged.sigma[LABELS == label]), 2), 0.0, atol=1e-9)
     # the statistics in g, the error tables in Pa: the same report as the raw diagnosis there
     base = {"stiffness": [X]}
     cand = [Candidate("rate", [3 * X])]

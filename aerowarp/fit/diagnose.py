@@ -11,7 +11,7 @@ Method (linear, with common random numbers):
    and regime, chi^2 per point) stay in raw units, the fitted coefficients applied to the raw changes;
 1. the model is the mean over K structure seeds (``model_seeds``); the residual r = measured mean -
    model mean of every compared block (curves and features) is whitened with a *working* covariance
-   (the blocks' sigma, a median per regime where replicates give it (:func:`~aerowarp.fit.log_scale.log_block`),
+   (the blocks' sigma, a log-linear trend per regime where replicates give it (:func:`~aerowarp.fit.log_scale.log_block`),
    correlation length and level-shift share): z = L^-1 r. The working covariance only chooses the test directions;
    the noise itself is *measured*;
 2. base-parameter sensitivities J_b (finite differences of the model in each base parameter) and each

@@ -30,13 +30,15 @@ def log_floor(block: Block) -> float:
     return LOG_FLOOR_FRACTION * block.scale if block.scale > 0 else 1.0
 
 
-def per_regime_median(values: np.ndarray, labels: np.ndarray) -> np.ndarray:
-    """``values`` with each point's replaced by the median over the points of its regime label (same shape)."""
-    values, out = np.asarray(values, float), np.empty(np.shape(values))
+def per_regime_log_linear(values: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Positive ``values`` replaced by a log-linear trend in each regime: exp of the least-squares line of ln v against
+    the point index over the points of that regime label (their geometric mean where a regime has under 4 points)."""
+    logs, out = np.log(np.maximum(np.asarray(values, float), 1e-300)), np.empty(np.shape(values))
+    index = np.arange(logs.size, dtype=float)
     for label in np.unique(labels):
         at = np.asarray(labels) == label
-        out[at] = np.median(values[at])
-    return out
+        out[at] = np.polyval(np.polyfit(index[at], logs[at], 1), index[at]) if at.sum() >= 4 else np.mean(logs[at])
+    return np.exp(out)
 
 
 def log_block(block: Block) -> Block:
@@ -46,11 +48,14 @@ def log_block(block: Block) -> Block:
     The specimen scatter of the 300-particle CI model is multiplicative (one seed 2-4x stiffer than another),
     which g turns roughly additive and symmetric.
 
-    Where the sigma comes from the replicates, the working sigma in g is its median over each regime
-    (:func:`per_regime_median`): a few numbers per block, which the test directions hardly adapt to the replicates'
+    Where the sigma comes from the replicates, the working sigma in g is a log-linear trend in each regime
+    (:func:`per_regime_log_linear`): two numbers per regime, which the test directions hardly adapt to the replicates'
     noise they are then tested against. Point by point, they would (weights up where the replicates scatter less by
-    chance, and the variance measured along that direction low): 7 % more spread of the segment t than the Student
-    law's and 1.6 times its share beyond |t| > 5 on Gaussian replicates (benchmarks/segment_calibration.py)."""
+    chance, and the variance measured along that direction low): on Gaussian replicates
+    (benchmarks/segment_calibration.py) the segment t spread 7 % wider than the Student law (2 % with the trend) and
+    1.6 times its share beyond |t| > 5. One number per regime holds the law, but drops the sigma's trend along the
+    curve, and with it a third of the t of a real effect where the scatter changes by decades (the mystery dataset's
+    -196 °C test: 10.0 against 15.1 point by point, 13.6 with the trend)."""
     floor = log_floor(block)
     slope = 1.0 / np.sqrt(np.asarray(block.measured, float) ** 2 + 4.0 * floor ** 2)
     sigma = np.asarray(block.sigma, float) * slope
@@ -58,7 +63,7 @@ def log_block(block: Block) -> Block:
         specimens = log_transform(block.measured + np.asarray(block.replicate_deviations, float), floor)
         measured = specimens.mean(axis=0)
         deviations = specimens - measured
-        sigma = per_regime_median(sigma, block.labels)
+        sigma = per_regime_log_linear(sigma, block.labels)
     else:
         measured, deviations = log_transform(block.measured, floor), None
     return dataclasses.replace(block, measured=measured, sigma=sigma, scale=1.0,
