@@ -18,7 +18,7 @@ log scale and working covariance), and t-tests every residual segment of the mea
 It prints each one's spread of t and its shares beyond |t| > 3 and 5 against the Student law's. A calibrated test has
 the law's; an *own* excess is what choosing the directions with the replicates they are tested against costs (with
 the working sigma point by point, as before session 31: 7 % more spread, 1.6 times the share beyond |t| > 5; with the
-trend, 2 %).
+trend, 4 % and the law's tails).
 """
 
 import argparse
