@@ -30,13 +30,13 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-PATH = (0.25, 0.12, 0.5, 0.35, 0.7)
+TURNING_STRAINS = (0.25, 0.12, 0.5, 0.35, 0.7)
 """Turning strains [1] of the cyclic test (selftest.DESIGN's)."""
 
 
 def strain_path(points_per_unit: int = 80) -> np.ndarray:
     """The cyclic path's strain [1], evenly spaced in strain travelled."""
-    legs = [np.linspace(a, b, max(2, int(abs(b - a) * points_per_unit)))[1:] for a, b in zip((0.0,) + PATH[:-1], PATH)]
+    legs = [np.linspace(a, b, max(2, int(abs(b - a) * points_per_unit)))[1:] for a, b in zip((0.0,) + TURNING_STRAINS[:-1], TURNING_STRAINS)]
     return np.concatenate([[0.0], *legs])
 
 

@@ -52,10 +52,10 @@ def log_block(block: Block) -> Block:
     (:func:`per_regime_log_linear`): two numbers per regime, which the test directions hardly adapt to the replicates'
     noise they are then tested against. Point by point, they would (weights up where the replicates scatter less by
     chance, and the variance measured along that direction low): on Gaussian replicates
-    (benchmarks/segment_calibration.py) the segment t spread 7 % wider than the Student law (4 % with the trend) and
-    1.6 times its share beyond |t| > 5 (the law's with the trend). One number per regime holds the law, but drops the sigma's trend along the
-    curve, and with it a third of the t of a real effect where the scatter changes by decades (the mystery dataset's
-    -196 °C test: 10.0 against 15.1 point by point, 13.6 with the trend)."""
+    (benchmarks/segment_calibration.py) the segment t spread 7 % wider than the Student law (4 % with the trend), with
+    1.6 times its share beyond |t| > 5 (the law's with the trend). One number per regime holds the law, but drops
+    the sigma's trend along the curve, and with it a third of the t of a real effect where the scatter changes by
+    decades (the mystery dataset's -196 °C test: 10.0 against 15.1 point by point, 13.6 with the trend)."""
     floor = log_floor(block)
     slope = 1.0 / np.sqrt(np.asarray(block.measured, float) ** 2 + 4.0 * floor ** 2)
     sigma = np.asarray(block.sigma, float) * slope
