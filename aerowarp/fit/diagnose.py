@@ -311,8 +311,8 @@ class NoiseEstimate:
         """The fraction [1] of Var(u . z) that the model's own structure seeds make (the terms ``of_model``): a chance
         offset of the model mean that every dataset compared with this model shares."""
         parts = self.parts(u)
-        model = sum(part for part, term in zip(parts, self.terms) if term.of_model)
-        return float(model / parts.sum()) if self.terms and parts.sum() > 0 else 0.0
+        total = float(parts.sum())
+        return float(sum(part for part, term in zip(parts, self.terms) if term.of_model) / total) if total > 0 else 0.0
 
     def correlation(self, directions: Sequence[np.ndarray]) -> np.ndarray:
         """The correlation matrix [1] of the statistics u_k . z for the ``directions`` u_k under the noise."""
@@ -762,12 +762,13 @@ def noise_terms(blocks: Sequence[Block], model_per_seed: Sequence[list[np.ndarra
             rows = np.linalg.cholesky(cov + 1e-12 * np.mean(np.diag(cov)) * np.eye(block.n)).T
             source, full = f"{block.test_id}.{block.quantity}: {block.noise_source}", placed({k: rows})
             terms.append(VarianceTerm(full, float(block.data_dof), source))
-            specimen_terms.append(VarianceTerm(full, float(block.data_dof), f"model seed taken as one specimen like {source}", True))
+            specimen_terms.append(VarianceTerm(full, float(block.data_dof), f"model seed taken as one specimen like {source}",
+                                               of_model=True))
     for (test_id, n), deviations in replicated.items():
         source = f"{test_id} ({', '.join(blocks[k].quantity for k in deviations)}): {n} replicates"
         terms.append(VarianceTerm(placed({k: d / math.sqrt(n * (n - 1)) for k, d in deviations.items()}), float(n - 1), source))
         specimen_terms.append(VarianceTerm(placed({k: d / math.sqrt(n - 1) for k, d in deviations.items()}), float(n - 1),
-                                           f"model seed taken as one specimen like {source}", True))
+                                           f"model seed taken as one specimen like {source}", of_model=True))
     if model_per_seed is not None and len(model_per_seed) >= 2:
         stacked = np.vstack([stack_blocks(p) for p in model_per_seed])
         terms.append(mean_deviation_term(stacked - stacked.mean(axis=0), f"model: {len(model_per_seed)} structure seeds", of_model=True))
