@@ -49,21 +49,17 @@ def noise_free_stress(strain: np.ndarray) -> np.ndarray:
 
 
 def write_replicates(folder: Path, rng, replicates: int) -> Path:
-    """A dataset of ``replicates`` cyclic curves (the CSV and TOML layout of ``selftest.write_dataset``)."""
+    """A dataset of ``replicates`` cyclic curves (``selftest.replicate_entry``'s layout, as the benchmark's data)."""
     import tomli_w
-    from aerowarp.fit.selftest import correlated_noise, measured
+    from aerowarp.fit.selftest import correlated_noise, measured, replicate_entry
     from aerowarp.fit.residuals import path_coordinate
     strain = strain_path()
     x = path_coordinate(strain)
     folder.mkdir(parents=True, exist_ok=True)
-    tests = []
-    for r in range(replicates):
-        stress = measured("stress_pa", noise_free_stress(strain) * np.exp(0.15 * rng.normal()),
-                          correlated_noise(rng, x, 0.02, 0.03))
-        name = f"cyclic_r{r}.csv"
-        (folder / name).write_text("strain,stress_pa\n" + "".join(f"{float(e)!r},{float(s)!r}\n" for e, s in zip(strain, stress)))
-        tests.append({"id": f"cyclic_r{r}", "kind": "cyclic_compression", "strain_rate_per_s": 0.0035,
-                      "temperature_c": 21.0, "curve": name} | ({"same_as": "cyclic_r0"} if r else {}))
+    test = {"id": "cyclic", "kind": "cyclic_compression", "strain_rate_per_s": 0.0035, "temperature_c": 21.0}
+    tests = [replicate_entry(folder, test, r, {"strain": strain, "stress_pa": measured(
+        "stress_pa", noise_free_stress(strain) * np.exp(0.15 * rng.normal()), correlated_noise(rng, x, 0.02, 0.03))})
+        for r in range(replicates)]
     path = folder / "dataset.toml"
     path.write_text(tomli_w.dumps({"name": "segment calibration", "test": tests}))
     return path

@@ -313,6 +313,18 @@ SIGNATURE_SEEDS = 8
 gets as many more, step 2)."""
 
 
+def replicate_entry(folder: Path, test: dict, replicate: int, columns: dict[str, np.ndarray]) -> dict:
+    """Write replicate ``replicate``'s curve of ``test`` (its id, kind, strain_rate_per_s [1/s], temperature_c [°C])
+    to ``folder/ID_rN.csv``, one column per ``columns`` entry in SI units (strain first), and return its
+    ``dataset.toml`` test entry: replicates after the first are ``same_as`` it."""
+    csv = folder / f"{test['id']}_r{replicate}.csv"
+    rows = zip(*columns.values())
+    csv.write_text(",".join(columns) + "\n" + "".join(",".join(repr(float(v)) for v in row) + "\n" for row in rows))
+    entry = {"id": f"{test['id']}_r{replicate}", "kind": test["kind"], "strain_rate_per_s": test["strain_rate_per_s"],
+             "temperature_c": test["temperature_c"], "curve": csv.name}
+    return entry | ({"same_as": f"{test['id']}_r0"} if replicate > 0 else {})
+
+
 def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = REPLICATES, noise_rel: float = 0.02,
                   noise_corr: float = 0.03, points: int = 100, observed: tuple[str, ...] = OBSERVED,
                   design: tuple[dict, ...] = DESIGN) -> Path:
@@ -356,14 +368,7 @@ def write_dataset(folder: Path, case: Case, scene, executor, replicates: int = R
         for name in ("stress_pa", *(o for o in observed if o in OBSERVABLE_COLUMNS and test["kind"] != "flexure")):
             values = np.interp(grid, x, np.asarray(record["curve"][name], float))
             columns[name] = measured(name, values, correlated_noise(rng, grid, noise_rel, noise_corr))
-        csv = folder / f"{test['id']}_r{r}.csv"
-        rows = zip(*columns.values())
-        csv.write_text(",".join(columns) + "\n" + "".join(",".join(repr(float(v)) for v in row) + "\n" for row in rows))
-        entry = {"id": f"{test['id']}_r{r}", "kind": test["kind"], "strain_rate_per_s": test["strain_rate_per_s"],
-                 "temperature_c": test["temperature_c"], "curve": csv.name}
-        if r > 0:
-            entry["same_as"] = f"{test['id']}_r0"
-        tests.append(entry)
+        tests.append(replicate_entry(folder, test, r, columns))
         if test is design[0]:
             for name, values in as_made.items():
                 value = record["summary"].get(AS_MADE_FEATURES[name])
