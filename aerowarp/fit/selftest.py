@@ -306,8 +306,9 @@ model's (other particles, pruned branches) shows here; a bond law cannot move it
 MODEL_SEEDS = 8
 """Structure seeds [1] of the model in the diagnosis (their scatter is part of the noise). On draw 0, 24 seeds gave
 7 of 20 null datasets a verdict against 4 of 20 on 8; the candidates' offsets behind both change from one draw to the
-next (a draw's own model mean), so whether more seeds help over many draws is not yet measured
-(benchmarks/README.md, Diagnosis)."""
+next (a draw's own model mean). On hidden-effect draw 1, 16 seeds gave the same fourteen verdicts as 8: the weak
+rolling resistance it misses is bound by its signature's reliability, which the model's seeds do not change
+(benchmarks/README.md, Diagnosis, session 32)."""
 SIGNATURE_SEEDS = 8
 """Structure seeds [1] of the base sensitivities and the candidates' signatures in the diagnosis (a noisy signature
 gets as many more, step 2)."""
