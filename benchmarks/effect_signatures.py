@@ -1,8 +1,8 @@
 """Which effects can a test design detect at all? Signature against structure-seed scatter, per effect.
 
 Usage:  python benchmarks/effect_signatures.py [--particles 300] [--seeds 8] [--speed M_S] [--mass-scaling]
-        [--flexure] [--scene SCENE] [--set section.key=VALUE ...] [--vary NAME:section.key=VALUE ...]
-        [--executor local] [--workers 2] [--cache DIR] [--json out.json]
+        [--flexure | --densification] [--effects NAME,NAME] [--scene SCENE] [--set section.key=VALUE ...]
+        [--vary NAME:section.key=VALUE ...] [--executor local] [--workers 2] [--cache DIR] [--json out.json]
 
 For the hidden-effect benchmark's model and design (aerowarp/fit/selftest.py: CI_SCENE, DESIGN) it runs the
 base model and every effect at its probe strength on the same ``--seeds`` structure seeds (common random
@@ -18,11 +18,15 @@ it as no signature. ``--speed`` and ``--mass-scaling`` change the loading, to se
 depend on whether the test is quasi-static (the run summaries' inertial number is printed too).
 ``--set`` changes the model itself (every run); ``--vary`` adds rows for mechanisms outside the library, given as
 direct changes of scene values. ``--flexure`` replaces the design by one three-point bend to 6 % bending strain of Table 5's beam cut from
-the model at its density (``aerowarp.fit.compare.flexure_overrides``: ~5000 particles whatever the model's size).
+the model at its density (``aerowarp.fit.compare.flexure_overrides``: ~5000 particles whatever the model's size);
+``--densification`` adds the benchmark's compression to 77 % (``selftest.DENSIFICATION_TEST``). ``--effects`` measures
+only the effects named (default: every registered one). The JSON holds, per effect, test and observable, the ratio and its
+two parts (signature and seed scatter RMS), so that runs at different ``--particles`` show which of them the specimen size moves.
 """
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -45,18 +49,25 @@ def on_grid(record: dict, column: str, grid: np.ndarray) -> np.ndarray:
     return np.interp(grid, x[measured], values[measured])
 
 
-def detectability(base: np.ndarray, changed: np.ndarray, column: str) -> float:
-    """RMS of the seed-mean change over RMS of the base seed scatter; rows are seeds, columns curve points."""
+def _in_diagnosis_units(base: np.ndarray, changed: np.ndarray, column: str) -> tuple[np.ndarray, np.ndarray]:
+    """Both curve sets (rows seeds, columns curve points) in the diagnosis's units: the stress through its log
+    transform, another column over the base seed mean's largest value."""
     from aerowarp.fit.log_scale import LOG_FLOOR_FRACTION, log_transform
-    if not np.all(np.isfinite(base)):
-        return float("nan")
     scale = float(np.max(np.abs(base.mean(axis=0)))) or 1.0
     if column == "stress_pa":
-        base, changed = (log_transform(a, LOG_FLOOR_FRACTION * scale) for a in (base, changed))
-    else:
-        base, changed = base / scale, changed / scale
-    scatter = np.sqrt(np.mean(base.std(axis=0, ddof=1) ** 2))
-    return float(np.sqrt(np.mean((changed - base).mean(axis=0) ** 2)) / scatter) if scatter > 0 else float("nan")
+        return log_transform(base, LOG_FLOOR_FRACTION * scale), log_transform(changed, LOG_FLOOR_FRACTION * scale)
+    return base / scale, changed / scale
+
+
+def signature_parts(base: np.ndarray, changed: np.ndarray, column: str) -> dict[str, float]:
+    """The seed-mean change's RMS over the curve (``signature``), the base seed scatter's RMS (``scatter``) and their
+    ratio (``detectability``) [the diagnosis's units]; rows of ``base`` and ``changed`` are the same seeds."""
+    if not np.all(np.isfinite(base)):
+        return {"signature": math.nan, "scatter": math.nan, "detectability": math.nan}
+    base, changed = _in_diagnosis_units(base, changed, column)
+    scatter = float(np.sqrt(np.mean(base.std(axis=0, ddof=1) ** 2)))
+    signature = float(np.sqrt(np.mean((changed - base).mean(axis=0) ** 2)))
+    return {"signature": signature, "scatter": scatter, "detectability": signature / scatter if scatter > 0 else math.nan}
 
 
 def vary_variant(item: str) -> tuple[str, dict]:
@@ -84,7 +95,11 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=8, help="structure seeds (common to base and effects)")
     parser.add_argument("--speed", type=float, default=None, help="platen speed [m/s] instead of the model scene's loading")
     parser.add_argument("--mass-scaling", action="store_true", help="PFC density scaling of the light balls")
-    parser.add_argument("--flexure", action="store_true", help="a three-point bend of Table 5's beam instead of the design")
+    design_choice = parser.add_mutually_exclusive_group()
+    design_choice.add_argument("--flexure", action="store_true", help="a three-point bend of Table 5's beam instead of the design")
+    design_choice.add_argument("--densification", action="store_true",
+                        help="add the benchmark's compression to the failure strain, 77 %% (hidden_effects.py --densification)")
+    parser.add_argument("--effects", default=None, metavar="NAME,NAME", help="only these effects (default: every one)")
     parser.add_argument("--scene", type=Path, default=None,
                         help="measure this scene (e.g. scenes/thesis_compression_small.toml) instead of the CI model")
     parser.add_argument("--set", action="append", metavar="section.key=VALUE",
@@ -104,11 +119,19 @@ def main() -> int:
         scene = scene.with_overrides(parse_set(args.set)) if args.set else scene
         extra = [vary_variant(item) for item in args.vary or ()]
         effects = list_effects()
+        if args.effects:
+            known = {e.name for e in effects}
+            wanted = [name.strip() for name in args.effects.split(",") if name.strip()]
+            unknown = [name for name in wanted if name not in known]
+            if unknown:
+                parser.error(f"--effects: {', '.join(unknown)} names no registered effect; choose from {', '.join(sorted(known))}")
+            effects = [e for e in effects if e.name in wanted]
         variants = ([("base", {})] + [(e.name, {f"effects.{e.name}.{e.strength}": e.probe}) for e in effects] + extra)
         names = [e.name for e in effects] + [name for name, _ in extra]
         seeds = [101 + k for k in range(args.seeds)]
+        tests = selftest.DESIGN + ((selftest.DENSIFICATION_TEST,) if args.densification else ())
         design = ([{"id": "flexure", "overrides": flexure_overrides(scene) | {"protocol.target_strain": 0.06}}]
-                  if args.flexure else [dict(t, overrides=selftest._test_overrides(t)) for t in selftest.DESIGN])
+                  if args.flexure else [dict(t, overrides=selftest._test_overrides(t)) for t in tests])
         keys, scenes = [], []
         for seed in seeds:
             for name, change in variants:
@@ -118,7 +141,7 @@ def main() -> int:
         with Executor(backend=args.executor, workers=args.workers, cache=RunCache(args.cache) if args.cache else None) as executor:
             records = dict(zip(keys, run_scenes(scenes, executor, desc="signatures")))
 
-    table: dict[str, dict[str, dict[str, float]]] = {}
+    table: dict[str, dict[str, dict[str, dict[str, float]]]] = {}
     inertial = {}
     for test in design:
         tid = test["id"]
@@ -129,7 +152,7 @@ def main() -> int:
             base = np.array([on_grid(records[(s, "base", tid)], column, grid) for s in seeds])
             for name in names:
                 changed = np.array([on_grid(records[(s, name, tid)], column, grid) for s in seeds])
-                table.setdefault(name, {}).setdefault(tid, {})[column] = detectability(base, changed, column)
+                table.setdefault(name, {}).setdefault(tid, {})[column] = signature_parts(base, changed, column)
 
     floor = 1.0 / np.sqrt(len(seeds))
     print(f"{args.scene or 'CI model'}, {scene.structure.particles} particles, {len(seeds)} seeds, loading: "
@@ -140,11 +163,11 @@ def main() -> int:
     header = f"{'effect':28s}" + "".join(f"{t['id'] + ':' + label:>20s}" for t in design for label in OBSERVABLES.values())
     print(header)
     for name, per_test in table.items():
-        print(f"{name:28s}" + "".join(f"{per_test[t['id']][c]:20.2f}" for t in design for c in OBSERVABLES))
+        print(f"{name:28s}" + "".join(f"{per_test[t['id']][c]['detectability']:20.2f}" for t in design for c in OBSERVABLES))
     if args.json:
         args.json.write_text(json.dumps({"particles": scene.structure.particles, "seeds": len(seeds), "speed_m_s": args.speed,
                                          "mass_scaling": args.mass_scaling, "chaos_floor": floor,
-                                         "inertial_number_elastic": inertial, "detectability": table}, indent=2) + "\n")
+                                         "inertial_number_elastic": inertial, "signatures": table}, indent=2) + "\n")
     return 0
 
 

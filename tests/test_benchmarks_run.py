@@ -4,6 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 SCRIPTS = sorted(Path("benchmarks").glob("*.py"))
@@ -24,6 +25,17 @@ def test_effect_signatures_reads_a_mechanism_outside_the_library_as_scene_change
         "stiff bonds", {"material.bond_kn_pa_per_m": 1.5e18, "material.friction": 0.2})
     with pytest.raises(InputError):
         vary_variant("material.friction=0.2")           # no name
+
+
+def test_effect_signatures_splits_the_detectability_into_its_signature_and_the_seed_scatter(monkeypatch):
+    """A column shifted by 0.1 of its scale on every seed, over seeds that scatter by a known standard deviation."""
+    monkeypatch.syspath_prepend("benchmarks")
+    from effect_signatures import signature_parts
+    base = np.array([[1.0, 2.0], [3.0, 4.0]])          # per point: sd sqrt(2), scale (seed mean's largest) 3
+    parts = signature_parts(base, base + 0.3, "broken_bonds")
+    assert parts["signature"] == pytest.approx(0.1)
+    assert parts["scatter"] == pytest.approx(np.sqrt(2.0) / 3.0)
+    assert parts["detectability"] == pytest.approx(0.1 / (np.sqrt(2.0) / 3.0))
 
 
 def test_only_the_structural_mechanisms_move_the_as_made_surface_area_the_uniform_particles_most(monkeypatch):
