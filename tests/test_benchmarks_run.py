@@ -27,6 +27,14 @@ def test_effect_signatures_reads_a_mechanism_outside_the_library_as_scene_change
         vary_variant("material.friction=0.2")           # no name
 
 
+def test_effect_signatures_names_an_unknown_effect_and_the_ones_it_knows():
+    done = subprocess.run([sys.executable, "benchmarks/effect_signatures.py", "--effects", "rate_dependent_bonds,no_such_effect"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert "--effects: no_such_effect names no registered effect" in done.stderr
+    assert "rolling_resistance" in done.stderr
+
+
 def test_effect_signatures_splits_the_detectability_into_its_signature_and_the_seed_scatter(monkeypatch):
     """A column shifted by 0.1 of its scale on every seed, over seeds that scatter by a known standard deviation."""
     monkeypatch.syspath_prepend("benchmarks")
