@@ -129,7 +129,7 @@ def main() -> int:
         variants = ([("base", {})] + [(e.name, {f"effects.{e.name}.{e.strength}": e.probe}) for e in effects] + extra)
         names = [e.name for e in effects] + [name for name, _ in extra]
         seeds = [101 + k for k in range(args.seeds)]
-        tests = selftest.DESIGN + ((selftest.DENSIFICATION_TEST,) if args.densification else ())
+        tests = selftest.benchmark_design(densification=args.densification)
         design = ([{"id": "flexure", "overrides": flexure_overrides(scene) | {"protocol.target_strain": 0.06}}]
                   if args.flexure else [dict(t, overrides=selftest._test_overrides(t)) for t in tests])
         keys, scenes = [], []

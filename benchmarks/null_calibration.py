@@ -66,7 +66,7 @@ def main() -> int:
     scene = selftest.model_scene(selftest.model_table(args.particles, raw=raw))
     scene = scene.with_overrides(parse_set(args.set)) if args.set else scene
     candidates = selftest.library_effects()
-    design = selftest.DESIGN + ((selftest.DENSIFICATION_TEST,) if args.densification else ())
+    design = selftest.benchmark_design(densification=args.densification)
     t_by_quantity: dict[str, list[float]] = {}
     t_by_segment: dict[tuple, list[float]] = {}
     t_by_candidate: dict[str, dict[int, list[float]]] = {}

@@ -139,7 +139,7 @@ def test_each_draw_has_its_own_model_seeds_and_specimens_and_draw_0_is_the_scene
 def test_each_test_of_a_synthetic_case_has_its_own_specimens(tmp_path, monkeypatch):
     """Every test's replicates are other structures than every other test's, the reference's and every case's."""
     from aerowarp.fit import compare as compare_module
-    design = selftest.DESIGN + (selftest.DENSIFICATION_TEST,)
+    design = selftest.benchmark_design(densification=True)
     seen = []
 
     def recorded(scenes, executor=None, desc="", labels=None):

@@ -83,6 +83,13 @@ of the collapsing structure (its t rises steeply past 70 %). A test of its own, 
 cyclic test on to 77 % multiplies its largest stress, and with it the noise of the curve's low-stress part and its
 regimes (benchmarks/README.md, Diagnosis)."""
 
+
+
+def benchmark_design(flexure: bool = False, densification: bool = False) -> tuple[dict, ...]:
+    """The synthetic datasets' tests: :data:`DESIGN`, with :data:`FLEXURE_TEST` and :data:`DENSIFICATION_TEST` where asked."""
+    return DESIGN + ((FLEXURE_TEST,) if flexure else ()) + ((DENSIFICATION_TEST,) if densification else ())
+
+
 STRENGTH_RANGE = (0.7, 2.0)
 """A hidden effect's strength is null + u (probe - null), u log-uniform in this range (clipped to bounds),
 unless :data:`THESIS_STRENGTHS` gives the effect a measured magnitude."""
@@ -665,7 +672,7 @@ def run_selftest(n_per_effect: int = 3, n_null: int = 4, outside: int = 1, seed:
     bends a beam (:data:`FLEXURE_TEST`); ``densification``: it also compresses to 77 % (:data:`DENSIFICATION_TEST`);
     ``add``: add the named effect (False: the verdicts only, no error drops); ``paired``: diagnose each library
     effect case's specimens without the effect too (:func:`run_case`)."""
-    design = DESIGN + ((FLEXURE_TEST,) if flexure else ()) + ((DENSIFICATION_TEST,) if densification else ())
+    design = benchmark_design(flexure, densification)
     with outside_registered():
         scene = draw_model_scene(model_scene(scene_raw), seed)
         cases = make_cases(n_per_effect, n_null, outside, seed, effects)
