@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from aerowarp.fit.diagnose import (LEFTOVER_RELIABILITY_TARGET, REFINE_MIN_RELIABILITY, NoiseEstimate, bounded_coefficient,
+from aerowarp.fit.diagnose import (LEFTOVER_RELIABILITY_TARGET, REFINE_MIN_RELIABILITY, NoiseEstimate, bounded_coefficient, extension_counts,
                                    check_on_fitted_model, complete_first, drop_p_value, encompassing_first, format_report,
                                    linear_diagnosis, measure_leftover_again, needs_refinement, noise_terms, orthonormal_basis,
                                    project_out, refine_best_candidate)
@@ -571,7 +571,7 @@ def test_a_noisy_signature_whose_signal_the_residual_follows_is_named():
 def test_a_noisy_signature_on_twice_the_seeds_is_named_more_often_than_a_clean_look_alike():
     """The hidden effect's signature is measured with more seed noise than signal (R ~ 1.3 on 8 seeds), and a clean
     candidate points partly its way (cosine 0.65): on 8 seeds the look-alike is named about as often as the hidden
-    effect; on 16 (step 2 re-measures a signature below RELIABILITY_TARGET on as many seeds again) the hidden one is
+    effect; on 16 (step 2 re-measures a signature below RELIABILITY_TARGET on more seeds) the hidden one is
     named more often and the look-alike less."""
     look_alike = Candidate("broad", [3 * np.exp(-((X - 0.34) / 0.09) ** 2)] * 2)
     w = Whitener(blocks())
@@ -744,6 +744,16 @@ def test_the_seeds_a_signature_needs_follow_the_one_over_k_law_of_its_noise():
     assert seeds_for_reliability(8, 5.0, 15.0, 16) == 16
     assert seeds_for_reliability(8, 15.0, 15.0, 16) == 0
     assert seeds_for_reliability(8, 0.9, 15.0, 16) == 16
+
+
+def test_step_2_measures_each_noisy_signature_on_the_seeds_its_own_reliability_needs():
+    """Below RELIABILITY_TARGET (4) a candidate gets as many more seeds as take R there by the 1 / K law, at most the
+    cap; R 2.5 on 8 seeds needs 8 * 3 / 1.5 - 8 = 8 more, R 1.5 on 8 would need 40 (capped at 24), R 1.2 all 24; a
+    signature at the target, or one without seed deviations (R inf), gets none."""
+    rows = [{"effect": name, "signature_seeds": 8, "signature_reliability": r}
+            for name, r in (("half", 2.5), ("weak", 1.5), ("noise", 1.2), ("clean", RELIABILITY_TARGET), ("exact", np.inf))]
+    assert extension_counts(rows, 24) == {"half": 8, "weak": 24, "noise": 24}
+    assert extension_counts(rows, 0) == {}
 
 
 def test_an_unexplained_verdict_is_rechecked_with_the_signature_measured_where_the_candidate_was_fitted():

@@ -31,8 +31,8 @@ def register(subparsers) -> None:
                         help="further structure seeds on which the base sensitivities and the candidates' signatures run "
                              "(default: K). With many replicates the model's scatter is most of the noise: raise K before S")
     parser.add_argument("--extra-signature-seeds", type=int, default=None, metavar="N",
-                        help="further seeds on which a candidate whose signature is noisy (reliability below 4) is measured "
-                             "again (default: S; 0: none)")
+                        help="at most this many further seeds on which a candidate whose signature is noisy (reliability "
+                             "below 4) is measured again, as many as should take it to 4 (default: 5 S; 0: none)")
     parser.set_defaults(func=run)
 
 

@@ -33,7 +33,8 @@ def register(subparsers) -> None:
     parser.add_argument("--signature-seeds", type=int, default=DEFAULT_SIGNATURE_SEEDS,
                         help=f"structure seeds of the signatures and base sensitivities (default {DEFAULT_SIGNATURE_SEEDS})")
     parser.add_argument("--extra-signature-seeds", type=int, default=None, metavar="N",
-                        help="further seeds for a candidate whose signature is noisy (default: the signature seeds; 0: none)")
+                        help="at most this many further seeds for a candidate whose signature is noisy, as many as should "
+                             "take its reliability to 4 (default: 5 times the signature seeds; 0: none)")
     parser.add_argument("--scene", type=Path, default=None,
                         help="the model scene to test the diagnosis on (default: scenes/hidden_effects_ci.toml's CI model)")
     parser.add_argument("--particles", type=int, default=None,

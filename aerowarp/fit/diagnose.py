@@ -21,8 +21,10 @@ Method (linear, with common random numbers):
    an effect that decorrelates the DEM trajectory (chaos) carries the base runs' seed noise into its
    signature with a minus sign, and on the same seeds that noise would correlate with the residual's
    and bias every t upwards (false positives on data with nothing hidden). A signature whose reliability
-   (step 4) is below ``RELIABILITY_TARGET`` is measured again on further seeds, disjoint from both, and
-   averaged over all its seeds: which ones is decided from the model's runs alone, never from the residual.
+   (step 4) is below ``RELIABILITY_TARGET`` is measured again on further seeds, disjoint from both, as many as
+   should take it to that target (:func:`extension_counts`; at most ``SIGNATURE_SEED_FACTOR`` times its seeds), and
+   averaged over all its seeds: which ones, and how many, is decided from the model's runs alone, never from the
+   residual.
    Each block (test and quantity) of a signature is then shrunk by its positive-part James-Stein factor
    (:mod:`aerowarp.fit.signatures`, ``block_shrinkage``): a test in which the effect only decorrelates the
    trajectory would add its seed noise, and none of the effect's signal, to the direction the candidate is tested
@@ -157,6 +159,10 @@ LEFTOVER_RELIABILITY_TARGET = 1.5 * REFINE_MIN_RELIABILITY
 margin over the trust threshold, since the reliability measured on the new seeds scatters about it)."""
 LEFTOVER_SEED_FACTOR = 3
 """Step 9 measures a leftover candidate's signature on at most this many times its seeds [1]."""
+SIGNATURE_SEED_FACTOR = 6
+"""Step 2 measures a noisy candidate's signature on at most this many times its signature seeds [1]: rolling
+resistance's (reliability ~1.4 on 16 seeds at 1600 particles, a signal of 0.03 of one seed's noise power) is
+resolvable (reliability 2) from about 36 seeds on (benchmarks/README.md, Diagnosis)."""
 
 
 def signature_trusted(row: dict) -> bool:
@@ -565,6 +571,15 @@ def linear_diagnosis(blocks: Sequence[Block], residual: Sequence[np.ndarray], ba
     }
 
 
+def extension_counts(rows: Sequence[dict], most: int) -> dict[str, int]:
+    """Step 2 of the module docstring: {effect: further seeds [1]} for every candidate of the report ``rows`` whose
+    signature reliability is below :data:`RELIABILITY_TARGET`, as many as should take it there
+    (:func:`~aerowarp.fit.signatures.seeds_for_reliability`), at most ``most``. The model's runs alone decide it."""
+    counts = {row["effect"]: seeds_for_reliability(int(row["signature_seeds"]), row["signature_reliability"],
+                                                   RELIABILITY_TARGET, most) for row in rows}
+    return {name: count for name, count in counts.items() if count > 0}
+
+
 def refine_best_candidate(report: dict, candidates: Sequence[Candidate], linear, remeasure) -> dict:
     """Step 8 of the module docstring: while the verdict leaves a residual after its best candidate (its
     ``partial_candidate``: "unexplained", or named with a leftover of its own shape) and that candidate ``needs_refinement``,
@@ -786,8 +801,9 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     noise measured from the replicates and the model's seeds. The base model of the residual runs on the scene's
     ``model_seeds`` seeds (:func:`~aerowarp.fit.compare.model_seeds_of`, as ``compare``), the sensitivities and
     signatures on the next ``signature_seeds`` (default ``model_seeds``; module docstring, step 2); a candidate whose
-    signature reliability is below :data:`RELIABILITY_TARGET` is measured on ``extra_signature_seeds`` more (default
-    ``signature_seeds``; 0: none), :func:`extension_seeds_of`. The model's seeds set the residual's share of model
+    signature reliability is below :data:`RELIABILITY_TARGET` is measured on as many more as should take it there, at
+    most ``extra_signature_seeds`` (default ``SIGNATURE_SEED_FACTOR - 1`` times ``signature_seeds``; 0: none),
+    :func:`extension_counts` and :func:`extension_seeds_of`. The model's seeds set the residual's share of model
     noise, the signatures' the candidates' directions. Returns the JSON-ready report."""
     from ..effects.base import get_effect, list_effects
     from .compare import comparable, model_seeds_of, predictions, run_scenes, scenes_for_targets
@@ -803,8 +819,8 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     check_levels(alpha, guard_alpha)
     check_seeds(model_seeds, signature_count)
     signature_seed_list = signature_seeds_of(scene, model_seeds, signature_count)
-    more = extension_seeds_of(scene, model_seeds, signature_count if extra_signature_seeds is None else extra_signature_seeds,
-                              signature_count)
+    most = (SIGNATURE_SEED_FACTOR - 1) * signature_count if extra_signature_seeds is None else extra_signature_seeds
+    more = extension_seeds_of(scene, model_seeds, most, signature_count)
 
     base_scenes = scenes_for_targets(scene, sims)
     records: dict[tuple[str, int, int], dict] = {}
@@ -890,17 +906,19 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
 
     by_name = {e.name: e for e in effects}
 
-    def on_seeds_too(names: Sequence[str], further: list[int], desc: str) -> dict[str, Candidate]:
-        """{name: the candidate measured on its seeds and the ``further`` ones} (base and effect runs there)."""
-        simulate([("base", {}, further, None)] + [(f"effect:{n}", candidate_overrides(scene, by_name[n]), further, by_name[n])
-                                                  for n in names], desc)
-        for name in names:
-            seeds_of[name] += further
-        return {name: candidate(by_name[name], f"effect:{name}") for name in names}
+    def on_seeds_too(counts: dict[str, int], further: list[int], desc: str) -> dict[str, Candidate]:
+        """{name: the candidate measured on its seeds and the first ``counts[name]`` of the ``further`` ones} (base
+        and effect runs there)."""
+        simulate([("base", {}, further[:max(counts.values())], None)]
+                 + [(f"effect:{n}", candidate_overrides(scene, by_name[n]), further[:count], by_name[n]) for n, count in counts.items()],
+                 desc)
+        for name, count in counts.items():
+            seeds_of[name] += further[:count]
+        return {name: candidate(by_name[name], f"effect:{name}") for name in counts}
 
     report = linear(cands)
-    noisy = [row["effect"] for row in report["candidates"] if row["signature_reliability"] < RELIABILITY_TARGET]
-    if noisy and more:   # step 2: a noisy signature is measured on more seeds before any verdict
+    noisy = extension_counts(report["candidates"], len(more))
+    if noisy:   # step 2: a noisy signature is measured on more seeds before any verdict
         again = on_seeds_too(noisy, more, "diagnose: more signature seeds")
         cands = [again.get(c.name, c) for c in cands]
         report = linear(cands)
@@ -913,7 +931,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
 
     def on_more_seeds(name: str, count: int) -> Candidate:   # step 9: the extension seeds after step 2's
         further = extension_seeds_of(scene, model_seeds, len(more) + count, signature_count)[len(more):]
-        return on_seeds_too([name], further, "diagnose: a noisy leftover's seeds")[name]
+        return on_seeds_too({name: count}, further, "diagnose: a noisy leftover's seeds")[name]
 
     def refine(first: dict, candidates: Sequence[Candidate]) -> dict:
         return refine_best_candidate(first, candidates, linear, remeasure)
@@ -948,7 +966,7 @@ def diagnose(scene, targets, candidates: Sequence[str] | None = None, base_param
     report["scene"] = scene.source
     report["model_seeds"] = seeds
     report["signature_seeds"] = signature_seed_list
-    report["signature_seeds_added"] = {"effects": noisy, "seeds": more} if noisy and more else {"effects": [], "seeds": []}
+    report["signature_seeds_added"] = {"effects": noisy, "seeds": more[:max(noisy.values(), default=0)]}
     report["already_in_scene"] = present
     report["tests"] = [{"id": t.test_id, "replicates": t.replicate_ids, "kind": t.kind, "conditions": t.conditions,
                         "regimes": t.regimes.summary() if t.regimes else {}} for t in sims]
