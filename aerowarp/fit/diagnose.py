@@ -996,8 +996,8 @@ def format_report(report: dict) -> str:
               "Noise: " + "; ".join(t["source"] if isinstance(t, dict) else str(t) for t in report.get("noise_terms", [])),
               f"Statistics: {report.get('statistics_units', 'the quantities themselves')}",
               f"Seeds: model {report.get('model_seeds', '?')}, signatures and base sensitivities {report.get('signature_seeds', '?')}"
-              + (f"; the noisy signatures (R < {RELIABILITY_TARGET:g}) of {', '.join(added['effects'])} also on {added['seeds']}"
-                 if added.get("effects") else ""),
+              + (f"; the noisy signatures (R < {RELIABILITY_TARGET:g}) also on the first of {added['seeds']}: "
+                 + ", ".join(f"{name} {count}" for name, count in added["effects"].items()) if added.get("effects") else ""),
               "",
               "Candidates, ranked by the chi2 each is expected to remove:",
               f"  {'effect':<26}{'t^2 drop':>10}{'p (corr.)':>11}{'signif.':>8}{'R':>8}{'t_align':>9}{'strength':>11}{'error now->after':>18}  fixes"]
