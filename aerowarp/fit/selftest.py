@@ -84,7 +84,6 @@ cyclic test on to 77 % multiplies its largest stress, and with it the noise of t
 regimes (benchmarks/README.md, Diagnosis)."""
 
 
-
 def benchmark_design(flexure: bool = False, densification: bool = False) -> tuple[dict, ...]:
     """The synthetic datasets' tests: :data:`DESIGN`, with :data:`FLEXURE_TEST` and :data:`DENSIFICATION_TEST` where asked."""
     return DESIGN + ((FLEXURE_TEST,) if flexure else ()) + ((DENSIFICATION_TEST,) if densification else ())
