@@ -18,7 +18,7 @@ from aerowarp.errors import InputError
 from aerowarp.fit import selftest
 from aerowarp.fit.cache import RunCache
 from aerowarp.fit.compare import model_seeds_of
-from aerowarp.fit.diagnose import extension_seeds_of, signature_seeds_of
+from aerowarp.fit.diagnose import LEFTOVER_SEED_FACTOR, SIGNATURE_SEED_FACTOR, extension_seeds_of, signature_seeds_of
 from aerowarp.fit.signatures import RELIABILITY_TARGET
 from aerowarp.fit.executor import Executor
 from aerowarp.fit.selftest import (LUBRICATED_PLATENS, OUTSIDE, SHEAR_WEAK_BONDS, UNIFORM_PARTICLES, hidden_overrides,
@@ -42,10 +42,11 @@ def test_selftest_runs_end_to_end_and_add_effect_lowers_the_error(tmp_path):
             assert case["error_after"] <= case["error_before"]
     assert (tmp_path / "cases" / "case_00" / "dataset.toml").is_file()
     assert all(c["hidden"] is None or "best_candidate_correct" in c for c in cases)
-    for case in cases:   # a noisy signature (R below the target) is measured on up to 5 x 2 more seeds, the others on the 2
+    most = SIGNATURE_SEED_FACTOR * 2   # a noisy signature (R below the target) is measured on up to 6 x its 2 seeds
+    for case in cases:
         again = case["leftover_measured_again"].get("effect")   # step 9's leftover: on up to 3 times its seeds
-        assert all(2 <= count <= 12 for name, count in case["signature_seeds"].items() if name != again)
-        assert again is None or 2 < case["signature_seeds"][again] <= 36
+        assert all(2 <= count <= most for name, count in case["signature_seeds"].items() if name != again)
+        assert again is None or 2 < case["signature_seeds"][again] <= LEFTOVER_SEED_FACTOR * most
         assert all(case["signature_reliability"][name] >= RELIABILITY_TARGET
                    for name, count in case["signature_seeds"].items() if count == 2)
         check = case["fitted_model_check"]   # step 10: the fitted model simulated where a residual was left after it
