@@ -20,7 +20,8 @@ diagnoses each and prints:
 - with several draws, each candidate's variance of t between draws (from the draws' means, less their within-draw
   part) against the share f of its noise that the model's seeds make (``model_noise_share`` in the report): a
   calibrated model term gives f, or up to (K - 1) / (K - 3) times f for the Student law of K seeds' estimate; a larger
-  one means the model mean's chance offset is counted short;
+  one means the model mean's chance offset is counted short. Each draw's own f is printed too: a draw whose K seeds
+  happened to scatter little along a candidate's direction has a low f, and its offset, in t, counts for more;
 - the datasets flagged (an effect named or an unexplained residual): the benchmark's false positives, per draw and in
   all. A draw's null datasets share its model mean, so only several draws (``--draws``, each on its own model seeds)
   sample the rate over model draws as well as data.
@@ -70,7 +71,7 @@ def main() -> int:
     t_by_quantity: dict[str, list[float]] = {}
     t_by_segment: dict[tuple, list[float]] = {}
     t_by_candidate: dict[str, dict[int, list[float]]] = {}
-    model_share_by_candidate: dict[str, list[float]] = {}
+    model_share_by_candidate: dict[str, dict[int, list[float]]] = {}
     dofs, flagged = [], []
     draws = range(args.first_draw, args.first_draw + args.draws)
     with tempfile.TemporaryDirectory(prefix="aerowarp-null-") as tmp:
@@ -88,7 +89,7 @@ def main() -> int:
                     dofs.append(row["dof"])
                 for row in report["candidates"]:
                     t_by_candidate.setdefault(row["effect"], {}).setdefault(draw, []).append(row["t"])
-                    model_share_by_candidate.setdefault(row["effect"], []).append(row["model_noise_share"])
+                    model_share_by_candidate.setdefault(row["effect"], {}).setdefault(draw, []).append(row["model_noise_share"])
                 if report["verdict"]["kind"] != "none":
                     flagged.append((draw, case.index, report["verdict"]["text"][:100]))
 
@@ -123,7 +124,9 @@ def main() -> int:
             means = [np.mean(v) for v in by_draw.values()]
             within = np.mean([np.var(v, ddof=1) for v in by_draw.values()])
             between = float(np.var(means, ddof=1) - within / args.nulls)
-            print(f"  {name:26s} between {between:+.2f}  f {np.mean(model_share_by_candidate[name]):.2f}")
+            shares = model_share_by_candidate[name]
+            print(f"  {name:26s} between {between:+.2f}  f {np.mean([*shares.values()]):.2f}  draws' f "
+                  + " ".join(f"{np.mean(v):.2f}" for v in shares.values()))
     counts = [sum(d == draw for d, _, _ in flagged) for draw in draws]
     print(f"flagged: {len(flagged)}/{total} (per draw: {', '.join(map(str, counts))})"
           + "".join(f"\n  draw {draw} null {index}: {text}" for draw, index, text in flagged))
