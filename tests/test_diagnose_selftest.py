@@ -90,6 +90,20 @@ def test_an_error_drop_is_the_share_removed_and_none_where_nothing_was_left_to_r
     assert summary["within_noise_at_hidden_strength"] == pytest.approx(0.5)
 
 
+def test_the_model_error_drop_over_every_case_counts_a_wrong_name_and_a_miss():
+    """A user who does not know the hidden effect adds what diagnose names: a wrong name's drop is what it removes,
+    and a case with nothing named has nothing added (0). With verdicts only, add-effect never ran: no drop at all."""
+    cases = [{"hidden": "cryogenic_bonds", "correct": True, "error_drop": 0.5, "model_error_drop": 0.9},
+             {"hidden": "close_dead_ends", "correct": False, "error_drop": 0.2, "model_error_drop": 0.3},
+             {"hidden": "rolling_resistance", "correct": False, "verdict": "none"},
+             {"hidden": None, "correct": True, "verdict": "none"}]   # a null case is no library effect's
+    summary = summarize(cases)
+    assert summary["median_model_error_drop"] == pytest.approx(0.9)
+    assert summary["median_model_error_drop_every_case"] == pytest.approx(0.3)
+    verdicts_only = [{k: v for k, v in case.items() if "drop" not in k} for case in cases]
+    assert summarize(verdicts_only)["median_model_error_drop_every_case"] is None
+
+
 @pytest.mark.slow
 def test_the_outside_effects_right_regimes_are_the_designs_regimes(tmp_path):
     """The regimes the benchmark accepts the outside effect to be reported in: those with a significant segment of its

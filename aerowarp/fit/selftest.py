@@ -606,7 +606,9 @@ def outside_outcome(result: dict, signature: list[dict] | None) -> dict:
 
 def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = None) -> dict:
     """Top-1 accuracy, median error drop, false-positive rate and the outside mechanisms' outcomes (``signatures``:
-    {case index: :func:`outside_signature`}, judged by :func:`outside_outcome`)."""
+    {case index: :func:`outside_signature`}, judged by :func:`outside_outcome`). The ``median_*`` drops are over the
+    rightly named cases; ``median_model_error_drop_every_case`` is over every library effect's case, as a user who
+    does not know the hidden effect meets them: a wrong name's own drop, and 0 where nothing was named."""
     effect_cases = [r for r in results if r["hidden"] is not None and r["hidden"] not in OUTSIDE_MECHANISMS]
     null_cases = [r for r in results if r["hidden"] is None]
     outside_cases = [r for r in results if r["hidden"] in OUTSIDE_MECHANISMS]
@@ -616,6 +618,13 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
         """The median of ``key`` over the named cases that have it (None: none has)."""
         values = [r[key] for r in named if r.get(key) is not None]
         return float(np.median(values)) if values else None
+
+    def model_error_drop_or_nothing_added(r: dict) -> float | None:
+        """A case's model-error drop [1], a wrong name's too; 0 where no effect was named, so nothing was added."""
+        return r.get("model_error_drop") if "error_drop" in r else 0.0
+
+    every_case = [d for d in map(model_error_drop_or_nothing_added, effect_cases) if d is not None]
+    added = any("error_drop" in r for r in effect_cases)   # verdicts only: add-effect never ran
 
     def share_within_noise(key: str) -> float | None:
         """The share [1] of the named cases that have the error ``key`` whose ``key`` is within their noise level."""
@@ -644,6 +653,7 @@ def summarize(results: list[dict], signatures: dict[int, list[dict]] | None = No
         **{f"median_{key}": median_of(key) for key in ("error_drop", "error_drop_with_observables", "systematic_error_drop",
                                                       "systematic_error_drop_with_observables", "model_error_drop",
                                                       "error_drop_at_hidden_strength")},
+        "median_model_error_drop_every_case": float(np.median(every_case)) if added and every_case else None,
         "within_noise_after_add_effect": share_within_noise("error_after"),
         "within_noise_at_hidden_strength": share_within_noise("error_at_hidden_strength"),
         "false_positive_rate": float(np.mean([r["verdict"] != "none" for r in null_cases])) if null_cases else None,
